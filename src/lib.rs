@@ -1,0 +1,6 @@
+//! calib: calibrate and study fresh-concrete flow with an embedded 3D SPH solver.
+//!
+//! Layers point one way: `sph` <- `rheology` <- `scene` <- ... <- `cli` (see ARCHITECTURE.md).
+
+pub mod rheology;
+pub mod sph;

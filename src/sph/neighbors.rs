@@ -1,0 +1,373 @@
+//! Uniform-grid neighbour search into chunked CSR lists.
+//!
+//! Fluid particles are reordered by cell every step (memory locality), so the particles of one
+//! cell are contiguous. Each [`CHUNK`] of consecutive particles owns its own CSR block (offsets,
+//! neighbour index, x_ij, (dW/dr)/r), so building and every later gather loop run in parallel
+//! over chunks with no copy, no atomics and a result independent of the thread count. The
+//! neighbours of one particle are visited in a fixed cell order. A naive O(N^2) search stays
+//! as the test oracle.
+
+use super::kernel::CubicSpline;
+use super::reduce::CHUNK;
+use super::{Real, Vec3};
+use rayon::prelude::*;
+
+/// A uniform grid over the domain with cells no smaller than the support radius.
+#[derive(Clone, Debug)]
+pub struct Grid {
+    pub origin: Vec3,
+    pub inv_cell: [Real; 3],
+    pub dims: [usize; 3],
+    pub periodic: [bool; 3],
+    /// Domain length along each axis, m (the period along periodic axes).
+    pub length: Vec3,
+}
+
+impl Grid {
+    /// Grid over [min, max] with cells >= `support_radius`. Periodic axes need at least 3 cells.
+    pub fn new(min: Vec3, max: Vec3, support_radius: Real, periodic: [bool; 3]) -> Result<Grid, String> {
+        let mut dims = [1usize; 3];
+        let mut inv_cell = [0.0; 3];
+        let length = max - min;
+        for d in 0..3 {
+            let l = length[d];
+            if !(l > 0.0) {
+                return Err(format!("domain has zero or negative extent along axis {d}"));
+            }
+            if periodic[d] {
+                let n = (l / support_radius).floor() as usize;
+                if n < 3 {
+                    return Err(format!(
+                        "periodic length {l} m along axis {d} is shorter than 3 support radii ({} m)",
+                        3.0 * support_radius
+                    ));
+                }
+                dims[d] = n;
+                inv_cell[d] = n as Real / l;
+            } else {
+                dims[d] = ((l / support_radius).ceil() as usize).max(1);
+                inv_cell[d] = 1.0 / support_radius;
+            }
+        }
+        Ok(Grid { origin: min, inv_cell, dims, periodic, length })
+    }
+
+    pub fn num_cells(&self) -> usize {
+        self.dims[0] * self.dims[1] * self.dims[2]
+    }
+
+    /// Integer cell coordinates of a point, clamped into the grid.
+    #[inline]
+    pub fn cell_coords(&self, x: Vec3) -> [usize; 3] {
+        let mut c = [0usize; 3];
+        for d in 0..3 {
+            let f = ((x[d] - self.origin[d]) * self.inv_cell[d]).floor();
+            c[d] = if f <= 0.0 { 0 } else { (f as usize).min(self.dims[d] - 1) };
+        }
+        c
+    }
+
+    #[inline]
+    pub fn linear(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+
+    #[inline]
+    pub fn cell_of(&self, x: Vec3) -> usize {
+        self.linear(self.cell_coords(x))
+    }
+
+    /// x_i - x_j with the minimum-image convention along periodic axes.
+    #[inline(always)]
+    pub fn delta(&self, xi: Vec3, xj: Vec3) -> Vec3 {
+        let mut d = xi - xj;
+        for a in 0..3 {
+            if self.periodic[a] {
+                let l = self.length[a];
+                if d[a] > 0.5 * l {
+                    d[a] -= l;
+                } else if d[a] < -0.5 * l {
+                    d[a] += l;
+                }
+            }
+        }
+        d
+    }
+
+    /// Wraps a position into the domain along periodic axes.
+    #[inline]
+    pub fn wrap(&self, mut x: Vec3) -> Vec3 {
+        for a in 0..3 {
+            if self.periodic[a] {
+                let l = self.length[a];
+                let o = self.origin[a];
+                x[a] = o + (x[a] - o).rem_euclid(l);
+                if x[a] >= o + l {
+                    x[a] = o;
+                }
+            }
+        }
+        x
+    }
+
+    /// The up-to-27 cells around cell `c` (fixed order; wrapped along periodic axes).
+    #[inline]
+    pub fn stencil(&self, c: [usize; 3], out: &mut [usize; 27]) -> usize {
+        let mut n = 0;
+        let mut idx = [[0usize; 3]; 3];
+        let mut cnt = [0usize; 3];
+        for d in 0..3 {
+            for off in [-1i64, 0, 1] {
+                let v = c[d] as i64 + off;
+                let dim = self.dims[d] as i64;
+                let w = if self.periodic[d] {
+                    Some(v.rem_euclid(dim))
+                } else if v >= 0 && v < dim {
+                    Some(v)
+                } else {
+                    None
+                };
+                if let Some(w) = w {
+                    idx[d][cnt[d]] = w as usize;
+                    cnt[d] += 1;
+                }
+            }
+        }
+        for &z in &idx[2][..cnt[2]] {
+            for &y in &idx[1][..cnt[1]] {
+                for &x in &idx[0][..cnt[0]] {
+                    out[n] = self.linear([x, y, z]);
+                    n += 1;
+                }
+            }
+        }
+        n
+    }
+}
+
+/// Points sorted by cell: `cell_start[c]..cell_start[c+1]` are the (sorted) indices in cell c.
+#[derive(Clone, Debug, Default)]
+pub struct CellIndex {
+    pub cell_start: Vec<u32>,
+}
+
+impl CellIndex {
+    /// Stable counting sort of `points` by cell; returns the permutation (new -> old).
+    pub fn sort(&mut self, grid: &Grid, points: &[Vec3], keys: &mut Vec<u32>, perm: &mut Vec<u32>) {
+        let nc = grid.num_cells();
+        keys.clear();
+        keys.par_extend(points.par_iter().map(|&x| grid.cell_of(x) as u32));
+        self.cell_start.clear();
+        self.cell_start.resize(nc + 1, 0);
+        for &k in keys.iter() {
+            self.cell_start[k as usize + 1] += 1;
+        }
+        for c in 0..nc {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        perm.clear();
+        perm.resize(points.len(), 0);
+        let mut next: Vec<u32> = self.cell_start[..nc].to_vec();
+        for (i, &k) in keys.iter().enumerate() {
+            let slot = &mut next[k as usize];
+            perm[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+    }
+
+    #[inline]
+    pub fn range(&self, cell: usize) -> std::ops::Range<usize> {
+        self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize
+    }
+}
+
+/// The CSR neighbour block of one chunk of consecutive particles.
+#[derive(Clone, Debug, Default)]
+pub struct PairChunk {
+    /// offsets[l]..offsets[l+1] are the pairs of particle (chunk start + l).
+    pub offsets: Vec<u32>,
+    pub j: Vec<u32>,
+    /// x_i - x_j (minimum image), m.
+    pub x: Vec<Vec3>,
+    /// (dW/dr)/r at |x_ij|, 1/m^5: grad W_ij = gf * x_ij.
+    pub gf: Vec<Real>,
+}
+
+/// Neighbours of one particle, as slices into its chunk.
+#[derive(Clone, Copy)]
+pub struct Nbrs<'a> {
+    pub j: &'a [u32],
+    pub x: &'a [Vec3],
+    pub gf: &'a [Real],
+}
+
+impl<'a> Nbrs<'a> {
+    #[inline(always)]
+    pub fn len(&self) -> usize {
+        self.j.len()
+    }
+    #[inline(always)]
+    pub fn is_empty(&self) -> bool {
+        self.j.is_empty()
+    }
+}
+
+/// Neighbour lists of all particles of one kind against one set of points (fluid or boundary).
+#[derive(Clone, Debug, Default)]
+pub struct PairList {
+    pub chunks: Vec<PairChunk>,
+}
+
+impl PairChunk {
+    #[inline(always)]
+    pub fn nbrs(&self, local: usize) -> Nbrs<'_> {
+        let (lo, hi) = (self.offsets[local] as usize, self.offsets[local + 1] as usize);
+        Nbrs { j: &self.j[lo..hi], x: &self.x[lo..hi], gf: &self.gf[lo..hi] }
+    }
+}
+
+impl PairList {
+    pub fn num_pairs(&self) -> usize {
+        self.chunks.iter().map(|c| c.j.len()).sum()
+    }
+
+    /// Finds, for each of `queries`, the `points` within the support radius (excluding itself
+    /// when `same` is true), and sums `weight[j] * W_ij` into `density_out[i]` on the way.
+    #[allow(clippy::too_many_arguments)]
+    pub fn build(
+        &mut self,
+        grid: &Grid,
+        kernel: &CubicSpline,
+        queries: &[Vec3],
+        points: &[Vec3],
+        cells: &CellIndex,
+        same: bool,
+        weight: &[Real],
+        density_out: &mut [Real],
+    ) {
+        let n = queries.len();
+        let nchunks = n.div_ceil(CHUNK);
+        self.chunks.resize_with(nchunks, PairChunk::default);
+        self.chunks.truncate(nchunks);
+        let r2max = kernel.support_radius2();
+        self.chunks
+            .par_iter_mut()
+            .zip(density_out.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(c, (ch, dens))| {
+                ch.offsets.clear();
+                ch.j.clear();
+                ch.x.clear();
+                ch.gf.clear();
+                ch.offsets.push(0);
+                let base = c * CHUNK;
+                let mut stencil = [0usize; 27];
+                for (l, d) in dens.iter_mut().enumerate() {
+                    let i = base + l;
+                    let xi = queries[i];
+                    let ns = grid.stencil(grid.cell_coords(xi), &mut stencil);
+                    let mut rho = 0.0;
+                    for &cell in &stencil[..ns] {
+                        for j in cells.range(cell) {
+                            if same && j == i {
+                                continue;
+                            }
+                            let xij = grid.delta(xi, points[j]);
+                            let r2 = xij.norm2();
+                            if r2 < r2max {
+                                let r = r2.sqrt();
+                                let (w, gf) = kernel.w_and_grad_factor(r);
+                                rho += weight[j] * w;
+                                ch.j.push(j as u32);
+                                ch.x.push(xij);
+                                ch.gf.push(gf);
+                            }
+                        }
+                    }
+                    *d = rho;
+                    ch.offsets.push(ch.j.len() as u32);
+                }
+            });
+    }
+
+    /// Parallel gather: `out[i] = f(i, fluid neighbours of i, boundary neighbours of i)`.
+    #[inline]
+    pub fn gather2<T: Send>(
+        out: &mut [T],
+        fluid: &PairList,
+        boundary: &PairList,
+        f: impl Fn(usize, Nbrs<'_>, Nbrs<'_>) -> T + Sync,
+    ) {
+        out.par_chunks_mut(CHUNK)
+            .zip(fluid.chunks.par_iter().zip(boundary.chunks.par_iter()))
+            .enumerate()
+            .for_each(|(c, (o, (fc, bc)))| {
+                let base = c * CHUNK;
+                for (l, slot) in o.iter_mut().enumerate() {
+                    *slot = f(base + l, fc.nbrs(l), bc.nbrs(l));
+                }
+            });
+    }
+}
+
+/// O(N^2) reference search: sorted neighbour index lists (the test oracle).
+pub fn naive_neighbors(grid: &Grid, kernel: &CubicSpline, queries: &[Vec3], points: &[Vec3], same: bool) -> Vec<Vec<u32>> {
+    queries
+        .iter()
+        .enumerate()
+        .map(|(i, &xi)| {
+            let mut v: Vec<u32> = points
+                .iter()
+                .enumerate()
+                .filter(|&(j, &xj)| !(same && i == j) && grid.delta(xi, xj).norm2() < kernel.support_radius2())
+                .map(|(j, _)| j as u32)
+                .collect();
+            v.sort_unstable();
+            v
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lcg(seed: &mut u64) -> Real {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((*seed >> 11) as Real) / ((1u64 << 53) as Real)
+    }
+
+    fn check(periodic: [bool; 3]) {
+        let k = CubicSpline::new(0.013);
+        let min = Vec3::new(0.0, 0.0, 0.0);
+        let max = Vec3::new(0.2, 0.1, 0.12);
+        let grid = Grid::new(min, max, k.support_radius(), periodic).unwrap();
+        let mut s = 7u64;
+        let pts: Vec<Vec3> = (0..1500).map(|_| Vec3::new(0.2 * lcg(&mut s), 0.1 * lcg(&mut s), 0.12 * lcg(&mut s))).collect();
+        let mut cells = CellIndex::default();
+        let (mut keys, mut perm) = (Vec::new(), Vec::new());
+        cells.sort(&grid, &pts, &mut keys, &mut perm);
+        let sorted: Vec<Vec3> = perm.iter().map(|&p| pts[p as usize]).collect();
+        let mut list = PairList::default();
+        let w = vec![1.0; sorted.len()];
+        let mut dens = vec![0.0; sorted.len()];
+        list.build(&grid, &k, &sorted, &sorted, &cells, true, &w, &mut dens);
+        let oracle = naive_neighbors(&grid, &k, &sorted, &sorted, true);
+        for (i, exp) in oracle.iter().enumerate() {
+            let ch = &list.chunks[i / CHUNK];
+            let mut got: Vec<u32> = ch.nbrs(i % CHUNK).j.to_vec();
+            got.sort_unstable();
+            assert_eq!(&got, exp, "particle {i}");
+        }
+    }
+
+    #[test]
+    fn grid_matches_naive_open() {
+        check([false; 3]);
+    }
+
+    #[test]
+    fn grid_matches_naive_periodic() {
+        check([true, false, true]);
+    }
+}

@@ -1,0 +1,381 @@
+//! Divergence-free SPH [BK17], with the two pressure systems solved by conjugate gradient.
+//!
+//! # References
+//! - [BK17] J. Bender, D. Koschier, Divergence-free SPH for incompressible and viscous fluids,
+//!   IEEE TVCG 23(3) (2017): Alg. 2 (constant density solver), Alg. 3 (divergence-free solver),
+//!   Eq. 8 (the factor alpha_i, here the Jacobi preconditioner).
+//! - [Adami2012] S. Adami, X.Y. Hu, N.A. Adams, A generalized wall boundary condition for SPH,
+//!   JCP 231 (2012): dummy particles filling the wall, mirrored pressure (see WALL_MIRROR).
+//!
+//! Notation: densities are normalised (rho/rho0); V = m/rho0 is the rest volume of a fluid
+//! particle. With the divergence operator B, (Bu)_i = sum_j V (u_i - u_j).gradW_ij
+//! + c sum_b V_b u_i.gradW_ib (the SPH continuity equation, Eq. 4 [Li2019]), its adjoint
+//! (B^T k)_i = sum_j V (k_i + k_j) gradW_ij + c sum_b V_b k_i gradW_ib is the symmetric pressure
+//! gradient, and a pressure parameter kappa (m^2/s^2, p_i = kappa_i rho_i^2/rho0) changes the
+//! velocity by dv = -dt B^T kappa. Both solvers ask dt^2 B B^T kappa = residual on an active set
+//! of particles (kappa = 0 elsewhere, so the free surface never pulls).
+//!
+//! Deviation from [BK17]: BK17 iterate with Jacobi (kappa_i = residual_i alpha_i / dt^2). For
+//! the cubic spline the Jacobi iteration matrix of B B^T has spectral radius above 1 (about 1.8
+//! at h = dx and 3.9 at h = 1.3 dx on a lattice, by Fourier analysis), so Jacobi diverges on
+//! high-frequency modes; the symmetric positive definite system is solved here by CG with the
+//! BK17 factor as Jacobi preconditioner, which converges for any h/dx.
+
+use super::Hood;
+use crate::sph::neighbors::PairList;
+use crate::sph::reduce;
+use crate::sph::setup::DfsphParams;
+use crate::sph::{Real, Vec3};
+use rayon::prelude::*;
+
+/// Normalised density below which a particle counts as at the free surface: it enters the
+/// density solve only when compressed and never the divergence solve. Assumption, after
+/// SPlisHSPlasH's neighbour-count rule.
+const SURFACE_DENSITY: Real = 0.95;
+
+/// Weight of a boundary neighbour in B and B^T: 2 treats the wall as a mirror of the fluid
+/// particle (pressure kappa_b = kappa_i and normal velocity -v_i, after Adami et al. 2012), so
+/// walls carry the full hydrostatic load with no penetration; the same weight in B and B^T
+/// keeps the system symmetric. (SPlisHSPlasH's Akinci 2012 coupling uses 1 with single-layer
+/// volumes; with volume-filling dummy particles 1 lets the bottom layer sink into the wall.)
+const WALL_MIRROR: Real = 2.0;
+
+/// Rounds of active-set update (a particle compressed by the correction joins the set).
+const ACTIVE_ROUNDS: usize = 3;
+
+#[derive(Default)]
+pub struct Dfsph {
+    /// 1 / (|sum_j V gradW_ij + sum_b V_b gradW_ib|^2 + sum_j |V gradW_ij|^2), m^2 ([BK17] Eq. 8
+    /// up to rho^2): the inverse diagonal of B B^T.
+    factor: Vec<Real>,
+    active: Vec<bool>,
+    rate: Vec<Real>,
+    res: Vec<Real>,
+    r: Vec<Real>,
+    z: Vec<Real>,
+    p: Vec<Real>,
+    ap: Vec<Real>,
+    dk: Vec<Real>,
+    u: Vec<Vec3>,
+    dv: Vec<Vec3>,
+}
+
+/// Outcome of one solve.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SolveStats {
+    pub iterations: usize,
+    /// Final average error: relative density error (density solver) or predicted relative
+    /// density change per step (divergence solver), over all particles.
+    pub error: Real,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    Density,
+    Divergence,
+}
+
+impl Dfsph {
+    pub fn compute_factors(&mut self, hood: &Hood<'_>, volume: Real) {
+        let n = hood.fluid.chunks.iter().map(|c| c.offsets.len() - 1).sum();
+        self.factor.resize(n, 0.0);
+        let bv = hood.boundary_volume;
+        PairList::gather2(&mut self.factor, hood.fluid, hood.boundary, |_, nf, nb| {
+            let mut g = Vec3::ZERO;
+            let mut s2 = 0.0;
+            for k in 0..nf.len() {
+                let gw = nf.x[k] * (volume * nf.gf[k]);
+                g += gw;
+                s2 += gw.norm2();
+            }
+            let mut gb = Vec3::ZERO;
+            for k in 0..nb.len() {
+                gb += nb.x[k] * (bv[nb.j[k] as usize] * nb.gf[k]);
+            }
+            // (B B^T)_ii = |g_f + c g_b|^2 + sum_j |V gradW_ij|^2
+            g += gb * WALL_MIRROR;
+            let d = s2 + g.norm2();
+            if d > 1e-9 * volume.powf(-2.0 / 3.0) {
+                1.0 / d
+            } else {
+                0.0
+            }
+        });
+    }
+
+    /// out = B^T k (per particle, m^2/s^2 per m: an acceleration per unit dt).
+    fn grad(hood: &Hood<'_>, k: &[Real], volume: Real, out: &mut [Vec3]) {
+        let bv = hood.boundary_volume;
+        PairList::gather2(out, hood.fluid, hood.boundary, |i, nf, nb| {
+            let ki = k[i];
+            let mut a = Vec3::ZERO;
+            for l in 0..nf.len() {
+                a += nf.x[l] * ((ki + k[nf.j[l] as usize]) * volume * nf.gf[l]);
+            }
+            if ki != 0.0 {
+                let mut s = Vec3::ZERO;
+                for l in 0..nb.len() {
+                    s += nb.x[l] * (bv[nb.j[l] as usize] * nb.gf[l]);
+                }
+                a += s * (ki * WALL_MIRROR);
+            }
+            a
+        });
+    }
+
+    /// out = B u (rate of normalised density change, 1/s).
+    fn div(hood: &Hood<'_>, u: &[Vec3], volume: Real, out: &mut [Real]) {
+        let bv = hood.boundary_volume;
+        PairList::gather2(out, hood.fluid, hood.boundary, |i, nf, nb| {
+            let ui = u[i];
+            let mut s = 0.0;
+            for l in 0..nf.len() {
+                s += volume * nf.gf[l] * nf.x[l].dot(ui - u[nf.j[l] as usize]);
+            }
+            for l in 0..nb.len() {
+                s += WALL_MIRROR * bv[nb.j[l] as usize] * nb.gf[l] * nb.x[l].dot(ui);
+            }
+            s
+        });
+    }
+
+    /// Residual of the current velocity: rho*_i - 1 (density) or dt (B v)_i (divergence).
+    fn residual(&mut self, kind: Kind, hood: &Hood<'_>, v: &[Vec3], density: &[Real], dt: Real, volume: Real) {
+        let n = v.len();
+        self.rate.resize(n, 0.0);
+        self.res.resize(n, 0.0);
+        Self::div(hood, v, volume, &mut self.rate);
+        let rate = &self.rate;
+        self.res.par_iter_mut().enumerate().for_each(|(i, r)| {
+            *r = match kind {
+                Kind::Density => density[i] + dt * rate[i] - 1.0,
+                Kind::Divergence => dt * rate[i],
+            }
+        });
+    }
+
+    fn error(&self, kind: Kind, density: &[Real]) -> Real {
+        let (res, act) = (&self.res, &self.active);
+        let n = res.len();
+        reduce::sum(n, |i| {
+            if act[i] {
+                res[i].abs()
+            } else if kind == Kind::Density || density[i] >= SURFACE_DENSITY {
+                res[i].max(0.0)
+            } else {
+                0.0
+            }
+        }) / n.max(1) as Real
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn solve(
+        &mut self,
+        kind: Kind,
+        hood: &Hood<'_>,
+        params: &DfsphParams,
+        v: &mut [Vec3],
+        density: &[Real],
+        kappa: &mut [Real],
+        dt: Real,
+        volume: Real,
+    ) -> SolveStats {
+        let n = v.len();
+        if n == 0 {
+            return SolveStats::default();
+        }
+        let tol = match kind {
+            Kind::Density => params.density_tolerance,
+            Kind::Divergence => params.divergence_tolerance,
+        };
+        for b in [&mut self.r, &mut self.z, &mut self.p, &mut self.ap, &mut self.dk] {
+            b.resize(n, 0.0);
+        }
+        self.u.resize(n, Vec3::ZERO);
+        self.dv.resize(n, Vec3::ZERO);
+        self.active.resize(n, false);
+        let dt2 = dt * dt;
+        // Residual of the uncorrected velocity and the initial active set.
+        self.residual(kind, hood, v, density, dt, volume);
+        {
+            let (res, f) = (&self.res, &self.factor);
+            self.active.par_iter_mut().enumerate().for_each(|(i, a)| {
+                *a = f[i] > 0.0
+                    && match kind {
+                        Kind::Density => res[i] > 0.0 || density[i] >= SURFACE_DENSITY,
+                        Kind::Divergence => density[i] >= SURFACE_DENSITY,
+                    }
+            });
+        }
+        // Warm start: last step's kappa on the active set.
+        {
+            let act = &self.active;
+            kappa.par_iter_mut().enumerate().for_each(|(i, k)| {
+                if !act[i] {
+                    *k = 0.0
+                }
+            });
+        }
+        let mut iterations = 0;
+        let mut err = Real::INFINITY;
+        for _round in 0..ACTIVE_ROUNDS {
+            // r = res - dt^2 B B^T kappa  (restricted to active)
+            Self::grad(hood, kappa, volume, &mut self.u);
+            Self::div(hood, &self.u, volume, &mut self.ap);
+            {
+                let (res, ap, act) = (&self.res, &self.ap, &self.active);
+                self.r.par_iter_mut().enumerate().for_each(|(i, r)| *r = if act[i] { res[i] - dt2 * ap[i] } else { 0.0 });
+            }
+            let inv_n = 1.0 / n as Real;
+            let mean_abs = |r: &[Real]| reduce::sum(r.len(), |i| r[i].abs()) * inv_n;
+            let mut cur = mean_abs(&self.r);
+            if cur > tol || iterations < params.min_iterations {
+                let (f, act) = (&self.factor, &self.active);
+                let precond = |r: &[Real], z: &mut [Real]| {
+                    z.par_iter_mut().enumerate().for_each(|(i, z)| *z = if act[i] { r[i] * f[i] / dt2 } else { 0.0 });
+                };
+                precond(&self.r, &mut self.z);
+                self.p.copy_from_slice(&self.z);
+                let mut rz = reduce::sum(n, |i| self.r[i] * self.z[i]);
+                while iterations < params.max_iterations {
+                    iterations += 1;
+                    Self::grad(hood, &self.p, volume, &mut self.u);
+                    Self::div(hood, &self.u, volume, &mut self.ap);
+                    {
+                        let act = &self.active;
+                        self.ap.par_iter_mut().enumerate().for_each(|(i, a)| *a = if act[i] { *a * dt2 } else { 0.0 });
+                    }
+                    let pap = reduce::sum(n, |i| self.p[i] * self.ap[i]);
+                    if !(pap > 0.0) {
+                        break;
+                    }
+                    let alpha = rz / pap;
+                    kappa.par_iter_mut().zip(self.p.par_iter()).for_each(|(k, &p)| *k += alpha * p);
+                    self.r.par_iter_mut().zip(self.ap.par_iter()).for_each(|(r, &a)| *r -= alpha * a);
+                    cur = mean_abs(&self.r);
+                    if cur <= tol && iterations >= params.min_iterations {
+                        break;
+                    }
+                    precond(&self.r, &mut self.z);
+                    let rz_new = reduce::sum(n, |i| self.r[i] * self.z[i]);
+                    let beta = rz_new / rz;
+                    rz = rz_new;
+                    self.p.par_iter_mut().zip(self.z.par_iter()).for_each(|(p, &z)| *p = z + beta * *p);
+                }
+            }
+            // Apply the correction and re-evaluate everywhere.
+            Self::grad(hood, kappa, volume, &mut self.dv);
+            let mut vc: Vec<Vec3> = Vec::new();
+            std::mem::swap(&mut vc, &mut self.u);
+            vc.par_iter_mut().zip(v.par_iter().zip(self.dv.par_iter())).for_each(|(o, (&vi, &d))| *o = vi - d * dt);
+            self.residual(kind, hood, &vc, density, dt, volume);
+            err = self.error(kind, density);
+            // Inactive particles compressed beyond the tolerance join the active set.
+            let (res, f) = (&self.res, &self.factor);
+            let grew = self
+                .active
+                .par_iter_mut()
+                .enumerate()
+                .map(|(i, a)| {
+                    let join = !*a && f[i] > 0.0 && res[i] > tol && (kind == Kind::Density || density[i] >= SURFACE_DENSITY);
+                    if join {
+                        *a = true;
+                    }
+                    join as usize
+                })
+                .sum::<usize>();
+            std::mem::swap(&mut vc, &mut self.u);
+            if grew == 0 || iterations >= params.max_iterations {
+                v.copy_from_slice(&self.u);
+                break;
+            }
+            // Residual for the next round is still that of the uncorrected v.
+            self.residual(kind, hood, v, density, dt, volume);
+        }
+        SolveStats { iterations, error: err }
+    }
+
+    /// Constant-density solver ([BK17] Alg. 2): corrects `v` so that the density predicted at
+    /// the end of the step is rho0. `density` is normalised; `kappa` is warm start and result.
+    #[allow(clippy::too_many_arguments)]
+    pub fn pressure_solve(
+        &mut self,
+        hood: &Hood<'_>,
+        params: &DfsphParams,
+        v: &mut [Vec3],
+        density: &[Real],
+        kappa: &mut [Real],
+        dt: Real,
+        volume: Real,
+    ) -> SolveStats {
+        self.solve(Kind::Density, hood, params, v, density, kappa, dt, volume)
+    }
+
+    /// Divergence-free solver ([BK17] Alg. 3): corrects `v` so that the density does not change
+    /// at interior particles. `kappa_v` is warm start and result.
+    #[allow(clippy::too_many_arguments)]
+    pub fn divergence_solve(
+        &mut self,
+        hood: &Hood<'_>,
+        params: &DfsphParams,
+        v: &mut [Vec3],
+        density: &[Real],
+        kappa_v: &mut [Real],
+        dt: Real,
+        volume: Real,
+    ) -> SolveStats {
+        self.solve(Kind::Divergence, hood, params, v, density, kappa_v, dt, volume)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sph::kernel::CubicSpline;
+    use crate::sph::neighbors::{CellIndex, Grid};
+
+    fn lcg(s: &mut u64) -> Real {
+        *s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((*s >> 11) as Real) / ((1u64 << 53) as Real) - 0.5
+    }
+
+    /// B^T is the adjoint of B: <B u, k> = <u, B^T k> (the CG needs a symmetric system).
+    #[test]
+    fn gradient_is_adjoint_of_divergence() {
+        let dx = 0.01;
+        let k = CubicSpline::new(1.3 * dx);
+        let mut s = 3u64;
+        let mut x = Vec::new();
+        for i in 0..10 {
+            for j in 0..8 {
+                for l in 0..9 {
+                    x.push(Vec3::new((i as Real + 0.5 + 0.2 * lcg(&mut s)) * dx, (j as Real + 0.5) * dx, (l as Real + 0.5) * dx));
+                }
+            }
+        }
+        for periodic in [[false; 3], [true, true, true]] {
+            let grid = Grid::new(Vec3::ZERO, Vec3::new(0.1, 0.08, 0.09), k.support_radius(), periodic).unwrap();
+            let mut cells = CellIndex::default();
+            let (mut keys, mut perm) = (vec![], vec![]);
+            cells.sort(&grid, &x, &mut keys, &mut perm);
+            let xs: Vec<Vec3> = perm.iter().map(|&p| x[p as usize]).collect();
+            let mut fl = PairList::default();
+            let mut d = vec![0.0; xs.len()];
+            fl.build(&grid, &k, &xs, &xs, &cells, true, &vec![1.0; xs.len()], &mut d);
+            let mut bl = PairList::default();
+            let mut d2 = vec![0.0; xs.len()];
+            bl.build(&grid, &k, &xs, &[], &CellIndex { cell_start: vec![0; grid.num_cells() + 1] }, false, &[], &mut d2);
+            let hood = Hood { fluid: &fl, boundary: &bl, boundary_volume: &[] };
+            let u: Vec<Vec3> = (0..xs.len()).map(|_| Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s))).collect();
+            let kk: Vec<Real> = (0..xs.len()).map(|_| lcg(&mut s)).collect();
+            let mut bu = vec![0.0; xs.len()];
+            let mut btk = vec![Vec3::ZERO; xs.len()];
+            let v = dx * dx * dx;
+            Dfsph::div(&hood, &u, v, &mut bu);
+            Dfsph::grad(&hood, &kk, v, &mut btk);
+            let a: Real = bu.iter().zip(&kk).map(|(a, b)| a * b).sum();
+            let b: Real = u.iter().zip(&btk).map(|(a, b)| a.dot(*b)).sum();
+            assert!((a - b).abs() < 1e-9 * a.abs().max(b.abs()), "{a} vs {b} ({periodic:?})");
+        }
+    }
+}

@@ -1,0 +1,194 @@
+//! Everything the solver needs to build a [`World`](super::World): plain values, no files.
+//! `scene` (geometry to particles) fills this in.
+
+use super::{Real, Rheology, Vec3};
+use std::sync::Arc;
+
+/// Exact distance from a point to the nearest solid surface, in m (used by rheologies that
+/// depend on the distance to walls, e.g. boundary restraint). Implemented by the scene's geometry.
+pub trait DistanceField: Send + Sync {
+    /// Unsigned distance (m) from `p` to the nearest surface of the solids that are present at
+    /// `time_s` (a gate removed at its opening time no longer counts).
+    fn distance(&self, p: Vec3, time_s: Real) -> Real;
+}
+
+/// One solid body: its boundary particles carry its index. A solid with `remove_at_s` is a gate.
+#[derive(Clone, Debug)]
+pub struct SolidInfo {
+    pub name: String,
+    /// Simulated time (s) at which the solid is removed (a gate opening); None = permanent.
+    pub remove_at_s: Option<Real>,
+}
+
+/// A half-space `(x - point) . normal > 0`, normal of unit length.
+#[derive(Clone, Copy, Debug)]
+pub struct HalfSpace {
+    pub point: Vec3,
+    pub normal: Vec3,
+}
+
+impl HalfSpace {
+    pub fn new(point: Vec3, normal: Vec3) -> Self {
+        HalfSpace { point, normal: normal.normalized() }
+    }
+    #[inline]
+    pub fn signed(&self, x: Vec3) -> Real {
+        (x - self.point).dot(self.normal)
+    }
+    #[inline]
+    pub fn contains(&self, x: Vec3) -> bool {
+        self.signed(x) > 0.0
+    }
+}
+
+/// What a probe measures, sampled at each output time.
+#[derive(Clone, Debug)]
+pub enum ProbeKind {
+    /// Number of fluid particles in the half-space (e.g. past a bar row).
+    CountPast(HalfSpace),
+    /// Flow front: the largest `(x - origin) . direction` over fluid particles, in m
+    /// (0 when no fluid is left). Optionally only particles inside `within`.
+    Front { origin: Vec3, direction: Vec3, within: Option<HalfSpace> },
+}
+
+#[derive(Clone, Debug)]
+pub struct Probe {
+    pub name: String,
+    pub kind: ProbeKind,
+}
+
+/// Stop conditions, checked after each step (besides the end time).
+#[derive(Clone, Debug, Default)]
+pub struct StopConditions {
+    /// Stop when no fluid particle is left (all gone through outlets).
+    pub when_fluid_gone: bool,
+    /// Stop when the total kinetic energy (J) drops below this, after `min_time_s`.
+    pub kinetic_energy_below_j: Option<Real>,
+    /// Stop when fewer than this fraction of the initial fluid particles remain.
+    pub fluid_fraction_below: Option<Real>,
+    /// Kinetic-energy and fraction conditions are not checked before this time (s).
+    pub min_time_s: Real,
+}
+
+/// The pressure integrator.
+#[derive(Clone, Debug)]
+pub enum Integrator {
+    /// Divergence-free SPH [BK17]: constant-density and divergence-free solvers; dt from CFL.
+    Dfsph(DfsphParams),
+    /// Weakly compressible SPH with a linear equation of state and delta-SPH density diffusion,
+    /// kept as the independent reference.
+    Wcsph(WcsphParams),
+}
+
+#[derive(Clone, Debug)]
+pub struct DfsphParams {
+    /// Tolerance of the average density error, relative (default 5e-4 = 0.05 %).
+    pub density_tolerance: Real,
+    /// Tolerance of the average predicted density change per step by divergence (default 1e-3).
+    pub divergence_tolerance: Real,
+    /// Enable the divergence-free solver (default true).
+    pub divergence_solver: bool,
+    pub min_iterations: usize,
+    pub max_iterations: usize,
+}
+
+impl Default for DfsphParams {
+    fn default() -> Self {
+        DfsphParams {
+            density_tolerance: 5e-4,
+            divergence_tolerance: 1e-3,
+            divergence_solver: true,
+            min_iterations: 2,
+            max_iterations: 100,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct WcsphParams {
+    /// Artificial speed of sound c0 in m/s (p = c0^2 (rho - rho0)).
+    pub sound_speed_m_s: Real,
+    /// delta-SPH diffusion coefficient delta (default 0.1) [Molteni2009].
+    pub delta: Real,
+    /// Acoustic CFL number: dt <= cfl_acoustic * h / c0 (default 0.25).
+    pub cfl_acoustic: Real,
+}
+
+/// Parameters of the implicit viscosity solve [Weiler2018].
+#[derive(Clone, Debug)]
+pub struct ViscosityParams {
+    /// Relative residual tolerance of the conjugate gradient (default 1e-3).
+    pub tolerance: Real,
+    pub max_iterations: usize,
+    /// Viscosity towards walls as a multiple of the particle's own (1 = no-slip; default 1).
+    pub boundary_factor: Real,
+}
+
+impl Default for ViscosityParams {
+    fn default() -> Self {
+        ViscosityParams { tolerance: 1e-3, max_iterations: 500, boundary_factor: 1.0 }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct SolverParams {
+    pub integrator: Integrator,
+    pub viscosity: ViscosityParams,
+    /// CFL number: dt = cfl * dx / v_max (default 0.4).
+    pub cfl: Real,
+    /// Largest time step, s (default 5e-3).
+    pub max_dt_s: Real,
+    /// Smallest time step, s (default 1e-6); a run needing less diverged.
+    pub min_dt_s: Real,
+    /// An average density error beyond this (relative) is divergence (default 0.05).
+    pub max_density_error: Real,
+}
+
+impl Default for SolverParams {
+    fn default() -> Self {
+        SolverParams {
+            integrator: Integrator::Dfsph(DfsphParams::default()),
+            viscosity: ViscosityParams::default(),
+            cfl: 0.4,
+            max_dt_s: 5e-3,
+            min_dt_s: 1e-6,
+            max_density_error: 0.05,
+        }
+    }
+}
+
+/// A resolved scene: particles, solids, probes, material and solver settings.
+pub struct WorldSetup {
+    /// Particle spacing dx, m.
+    pub spacing: Real,
+    /// Smoothing length h, m (support radius 2h).
+    pub smoothing_length: Real,
+    /// Rest density rho0, kg/m^3.
+    pub rest_density: Real,
+    /// Gravity (or any uniform body acceleration), m/s^2.
+    pub gravity: Vec3,
+    pub fluid_positions: Vec<Vec3>,
+    /// Initial velocities, m/s (empty = at rest).
+    pub fluid_velocities: Vec<Vec3>,
+    /// Boundary (dummy) particles filling each solid to one support radius behind its surface.
+    pub boundary_positions: Vec<Vec3>,
+    /// Volume each boundary particle stands for, m^3 (its sampling spacing cubed).
+    pub boundary_volume_m3: Real,
+    /// For each boundary particle, the index of its solid in `solids`.
+    pub boundary_solid: Vec<u32>,
+    pub solids: Vec<SolidInfo>,
+    /// The simulation box, m. A particle leaving it (non-periodic axes) is divergence.
+    pub domain_min: Vec3,
+    pub domain_max: Vec3,
+    /// Periodic axes (x, y, z): positions wrap within the domain.
+    pub periodic: [bool; 3],
+    /// Fluid entering any of these half-spaces is removed, its mass counted as outflow.
+    pub outlets: Vec<HalfSpace>,
+    pub probes: Vec<Probe>,
+    pub stop: StopConditions,
+    pub distance: Option<Arc<dyn DistanceField>>,
+    pub rheology: Arc<dyn Rheology>,
+    pub params: SolverParams,
+    /// Initial simulated time, s (negative for a settling phase before gates open at 0).
+    pub start_time_s: Real,
+}

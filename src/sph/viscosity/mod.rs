@@ -1,0 +1,3 @@
+//! Viscosity integrators.
+pub mod weiler2018;
+pub use weiler2018::Weiler2018;

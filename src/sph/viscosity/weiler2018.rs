@@ -1,0 +1,193 @@
+//! Implicit generalised-Newtonian viscosity [Weiler2018], matrix-free preconditioned CG.
+//!
+//! # References
+//! - [Weiler2018] M. Weiler, D. Koschier, M. Brand, J. Bender, A physically consistent implicit
+//!   viscosity solver for SPH fluids, Computer Graphics Forum 37(2) (2018) 145-155.
+//!
+//! Eq. 7 [Weiler2018], written with a per-pair viscosity mu_ij = (mu_i + mu_j)/2 and multiplied
+//! by m_i so the system is symmetric positive definite:
+//!   m_i v_i - dt 2(d+2) sum_j mu_ij m_i m_j/(rho_i rho_j) (v_ij . x_ij)/(|x_ij|^2 + 0.01 h^2) grad W_ij
+//!     = m_i v*_i
+//! With grad W_ij = gf_ij x_ij (gf < 0) each pair contributes k_ij x_ij (x_ij . v_ij),
+//! k_ij = -dt 10 mu_ij m_i m_j gf_ij / (rho_i rho_j (|x_ij|^2 + 0.01 h^2)) >= 0, so the matrix
+//! is m I plus a sum of positive semi-definite pair blocks. Walls (static boundary particles,
+//! [Akinci2012] volumes) add k_ib x_ib (x_ib . v_i) with mu_b = boundary_factor * mu_i.
+//! The initial guess is warm-started with last step's correction v - v* [Weiler2018, Sec. 4.3].
+
+use crate::sph::neighbors::PairList;
+use crate::sph::reduce::{self, CHUNK};
+use crate::sph::setup::ViscosityParams;
+use crate::sph::{Real, Sym3, Vec3};
+use rayon::prelude::*;
+
+/// Scratch of the solver; reused across steps.
+#[derive(Default)]
+pub struct Weiler2018 {
+    kf: Vec<Vec<Real>>,
+    kb: Vec<Vec<Real>>,
+    precond: Vec<Sym3>,
+    rhs: Vec<Vec3>,
+    r: Vec<Vec3>,
+    z: Vec<Vec3>,
+    p: Vec<Vec3>,
+    ap: Vec<Vec3>,
+}
+
+/// Inputs of one solve.
+pub struct ViscousSystem<'a> {
+    pub fluid: &'a PairList,
+    pub boundary: &'a PairList,
+    pub boundary_volume: &'a [Real],
+    pub mass: Real,
+    pub density: &'a [Real],
+    pub viscosity: &'a [Real],
+    pub smoothing_length: Real,
+    pub dt: Real,
+}
+
+#[inline(always)]
+fn dot3(a: &[Vec3], b: &[Vec3]) -> Real {
+    reduce::sum(a.len(), |i| a[i].dot(b[i]))
+}
+
+impl Weiler2018 {
+    /// Solves for the new velocity. `v` holds v* on entry and the solution on exit; `dv` holds
+    /// last step's correction (warm start) on entry and this step's on exit. Returns
+    /// (iterations, relative residual).
+    pub fn solve(&mut self, sys: &ViscousSystem<'_>, params: &ViscosityParams, v: &mut [Vec3], dv: &mut [Vec3]) -> (usize, Real) {
+        let n = v.len();
+        if n == 0 {
+            return (0, 0.0);
+        }
+        let m = sys.mass;
+        let eps = 0.01 * sys.smoothing_length * sys.smoothing_length;
+        let c = 10.0 * sys.dt; // 2(d+2) dt
+        let nchunks = n.div_ceil(CHUNK);
+        self.kf.resize_with(nchunks, Vec::new);
+        self.kb.resize_with(nchunks, Vec::new);
+        for buf in [&mut self.rhs, &mut self.r, &mut self.z, &mut self.p, &mut self.ap] {
+            buf.resize(n, Vec3::ZERO);
+        }
+        self.precond.resize(n, Sym3::default());
+        let (rho, mu) = (sys.density, sys.viscosity);
+        let bf = params.boundary_factor;
+        // Pair coefficients and block-Jacobi preconditioner, chunk by chunk.
+        self.kf
+            .par_iter_mut()
+            .zip(self.kb.par_iter_mut())
+            .zip(self.precond.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(ci, ((kf, kb), pre))| {
+                let fc = &sys.fluid.chunks[ci];
+                let bc = &sys.boundary.chunks[ci];
+                kf.clear();
+                kb.clear();
+                let base = ci * CHUNK;
+                for (l, pslot) in pre.iter_mut().enumerate() {
+                    let i = base + l;
+                    let mut d = Sym3([m, m, m, 0.0, 0.0, 0.0]);
+                    let nf = fc.nbrs(l);
+                    for k in 0..nf.len() {
+                        let j = nf.j[k] as usize;
+                        let x = nf.x[k];
+                        let kij = -c * 0.5 * (mu[i] + mu[j]) * m * m * nf.gf[k] / (rho[i] * rho[j] * (x.norm2() + eps));
+                        kf.push(kij);
+                        add_outer(&mut d, x, kij);
+                    }
+                    let nb = bc.nbrs(l);
+                    for k in 0..nb.len() {
+                        let b = nb.j[k] as usize;
+                        let x = nb.x[k];
+                        let kib = -c * bf * mu[i] * m * sys.boundary_volume[b] * nb.gf[k] / (rho[i] * (x.norm2() + eps));
+                        kb.push(kib);
+                        add_outer(&mut d, x, kib);
+                    }
+                    *pslot = d.inverse().unwrap_or(Sym3([1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]));
+                }
+            });
+        // rhs = m v* (static walls add nothing); x0 = v* + dv_prev
+        self.rhs.par_iter_mut().zip(v.par_iter()).for_each(|(b, &vs)| *b = vs * m);
+        v.par_iter_mut().zip(dv.par_iter()).for_each(|(x, &d)| *x += d);
+        let bnorm = dot3(&self.rhs, &self.rhs).sqrt();
+        if !(bnorm > 0.0) {
+            v.par_iter_mut().for_each(|x| *x = Vec3::ZERO);
+            dv.par_iter_mut().for_each(|x| *x = Vec3::ZERO);
+            return (0, 0.0);
+        }
+        self.apply(sys, v, m);
+        // r = b - A x
+        self.r.par_iter_mut().zip(self.rhs.par_iter().zip(self.ap.par_iter())).for_each(|(r, (&b, &a))| *r = b - a);
+        let mut res = dot3(&self.r, &self.r).sqrt() / bnorm;
+        let mut it = 0;
+        if res > params.tolerance {
+            self.z.par_iter_mut().zip(self.precond.par_iter().zip(self.r.par_iter())).for_each(|(z, (p, &r))| *z = p.mul_vec(r));
+            self.p.copy_from_slice(&self.z);
+            let mut rz = dot3(&self.r, &self.z);
+            while it < params.max_iterations {
+                it += 1;
+                let pv = std::mem::take(&mut self.p);
+                self.apply(sys, &pv, m);
+                self.p = pv;
+                let pap = dot3(&self.p, &self.ap);
+                if !(pap > 0.0) {
+                    break;
+                }
+                let alpha = rz / pap;
+                v.par_iter_mut().zip(self.p.par_iter()).for_each(|(x, &p)| *x += p * alpha);
+                self.r.par_iter_mut().zip(self.ap.par_iter()).for_each(|(r, &a)| *r -= a * alpha);
+                res = dot3(&self.r, &self.r).sqrt() / bnorm;
+                if res <= params.tolerance {
+                    break;
+                }
+                self.z.par_iter_mut().zip(self.precond.par_iter().zip(self.r.par_iter())).for_each(|(z, (p, &r))| *z = p.mul_vec(r));
+                let rz_new = dot3(&self.r, &self.z);
+                let beta = rz_new / rz;
+                rz = rz_new;
+                self.p.par_iter_mut().zip(self.z.par_iter()).for_each(|(p, &z)| *p = z + *p * beta);
+            }
+        }
+        // dv = v - v*  (v* = rhs / m)
+        let inv_m = 1.0 / m;
+        dv.par_iter_mut().zip(v.par_iter().zip(self.rhs.par_iter())).for_each(|(d, (&x, &b))| *d = x - b * inv_m);
+        (it, res)
+    }
+
+    /// ap = A x.
+    fn apply(&mut self, sys: &ViscousSystem<'_>, x: &[Vec3], m: Real) {
+        let kf = &self.kf;
+        let kb = &self.kb;
+        self.ap.par_chunks_mut(CHUNK).enumerate().for_each(|(ci, out)| {
+            let fc = &sys.fluid.chunks[ci];
+            let bc = &sys.boundary.chunks[ci];
+            let (kfc, kbc) = (&kf[ci], &kb[ci]);
+            let base = ci * CHUNK;
+            for (l, o) in out.iter_mut().enumerate() {
+                let i = base + l;
+                let xi = x[i];
+                let mut acc = xi * m;
+                let (lo, hi) = (fc.offsets[l] as usize, fc.offsets[l + 1] as usize);
+                for k in lo..hi {
+                    let r = fc.x[k];
+                    let vij = xi - x[fc.j[k] as usize];
+                    acc += r * (kfc[k] * r.dot(vij));
+                }
+                let (lo, hi) = (bc.offsets[l] as usize, bc.offsets[l + 1] as usize);
+                for k in lo..hi {
+                    let r = bc.x[k];
+                    acc += r * (kbc[k] * r.dot(xi));
+                }
+                *o = acc;
+            }
+        });
+    }
+}
+
+#[inline(always)]
+fn add_outer(d: &mut Sym3, x: Vec3, k: Real) {
+    d.0[0] += k * x[0] * x[0];
+    d.0[1] += k * x[1] * x[1];
+    d.0[2] += k * x[2] * x[2];
+    d.0[3] += k * x[0] * x[1];
+    d.0[4] += k * x[0] * x[2];
+    d.0[5] += k * x[1] * x[2];
+}

@@ -1,0 +1,771 @@
+//! The simulated world: particles, solids, probes; `step()` reads like the algorithm.
+
+use super::boundary::Boundary;
+use super::counters::{timed, Counters};
+use super::kernel::CubicSpline;
+use super::neighbors::{CellIndex, Grid, PairList};
+use super::pressure::{dfsph::SolveStats, Dfsph, Hood, Wcsph};
+use super::reduce;
+use super::rheology::{RheologyInput, StateSlots};
+use super::setup::*;
+use super::viscosity::weiler2018::{ViscousSystem, Weiler2018};
+use super::{Real, Rheology, Sym3, Vec3};
+use rayon::prelude::*;
+use std::sync::Arc;
+
+/// Why a run stopped early with no usable result.
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+pub enum SphError {
+    #[error("simulation diverged at t = {time:.6} s: particle {particle}: {quantity} = {value}")]
+    Diverged { time: Real, particle: u32, quantity: String, value: Real },
+    #[error("invalid solver setup: {0}")]
+    Setup(String),
+}
+
+/// Structure of arrays of the fluid particles (sorted by cell every step).
+#[derive(Clone, Debug, Default)]
+pub struct Fluid {
+    /// Position, m.
+    pub x: Vec<Vec3>,
+    /// Velocity, m/s.
+    pub v: Vec<Vec3>,
+    /// Stable particle id (index in the initial setup).
+    pub id: Vec<u32>,
+    /// Density, kg/m^3.
+    pub rho: Vec<Real>,
+    /// Pressure, Pa.
+    pub p: Vec<Real>,
+    /// Apparent viscosity, Pa s.
+    pub mu: Vec<Real>,
+    /// Shear rate, 1/s.
+    pub shear_rate: Vec<Real>,
+    /// Distance to the nearest solid surface, m (infinite when not computed).
+    pub wall_distance: Vec<Real>,
+    /// Path length, m.
+    pub path: Vec<Real>,
+    /// Rheology state.
+    pub state: Vec<StateSlots>,
+    /// DFSPH pressure parameters (warm start), m^2/s^2.
+    pub kappa: Vec<Real>,
+    pub kappa_v: Vec<Real>,
+    /// Last viscosity correction (warm start), m/s.
+    pub visc_dv: Vec<Vec3>,
+}
+
+impl Fluid {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+    fn permute(&mut self, perm: &[u32]) {
+        fn p<T: Copy + Send + Sync>(perm: &[u32]) -> impl Fn(&mut Vec<T>) + '_ {
+            move |v: &mut Vec<T>| {
+                let out: Vec<T> = perm.par_iter().map(|&k| v[k as usize]).collect();
+                *v = out;
+            }
+        }
+        let (fv, fu, fr, fs) = (p::<Vec3>(perm), p::<u32>(perm), p::<Real>(perm), p::<StateSlots>(perm));
+        fv(&mut self.x);
+        fv(&mut self.v);
+        fu(&mut self.id);
+        fr(&mut self.rho);
+        fr(&mut self.p);
+        fr(&mut self.mu);
+        fr(&mut self.shear_rate);
+        fr(&mut self.wall_distance);
+        fr(&mut self.path);
+        fs(&mut self.state);
+        fr(&mut self.kappa);
+        fr(&mut self.kappa_v);
+        fv(&mut self.visc_dv);
+    }
+    fn retain(&mut self, keep: &[bool]) {
+        fn r<T: Copy>(keep: &[bool]) -> impl Fn(&mut Vec<T>) + '_ {
+            move |v: &mut Vec<T>| {
+                let mut k = keep.iter();
+                v.retain(|_| *k.next().unwrap());
+            }
+        }
+        let (a, b, c, d) = (r::<Vec3>(keep), r::<u32>(keep), r::<Real>(keep), r::<StateSlots>(keep));
+        a(&mut self.x);
+        a(&mut self.v);
+        b(&mut self.id);
+        c(&mut self.rho);
+        c(&mut self.p);
+        c(&mut self.mu);
+        c(&mut self.shear_rate);
+        c(&mut self.wall_distance);
+        c(&mut self.path);
+        d(&mut self.state);
+        c(&mut self.kappa);
+        c(&mut self.kappa_v);
+        a(&mut self.visc_dv);
+    }
+}
+
+/// One output sample.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// Time, s.
+    pub time: Real,
+    /// Cumulative mass removed through outlets, kg.
+    pub outflow_mass: Real,
+    /// Probe values (counts, or front positions in m), in setup order.
+    pub probes: Vec<Real>,
+    /// Total kinetic energy, J.
+    pub kinetic_energy: Real,
+    /// Largest particle speed, m/s.
+    pub max_speed: Real,
+    /// Average relative density error after the last step.
+    pub density_error: Real,
+    pub fluid_particles: usize,
+}
+
+/// What one step did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepReport {
+    pub time: Real,
+    pub dt: Real,
+    /// max |v| dt / dx.
+    pub cfl: Real,
+    pub pressure_iterations: usize,
+    pub divergence_iterations: usize,
+    pub viscosity_iterations: usize,
+    pub density_error: Real,
+    pub fluid_particles: usize,
+}
+
+/// Why `run` stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopReason {
+    EndTime,
+    FluidGone,
+    KineticEnergy,
+    FluidFraction,
+}
+
+enum Method {
+    Dfsph(DfsphParams, Dfsph),
+    Wcsph(WcsphParams, Wcsph),
+}
+
+pub struct World {
+    kernel: CubicSpline,
+    spacing: Real,
+    rest_density: Real,
+    mass: Real,
+    gravity: Vec3,
+    grid: Grid,
+    domain_min: Vec3,
+    domain_max: Vec3,
+    params: SolverParams,
+    method: Method,
+    viscosity: Weiler2018,
+    rheology: Arc<dyn Rheology>,
+    distance: Option<Arc<dyn DistanceField>>,
+    outlets: Vec<HalfSpace>,
+    probes: Vec<Probe>,
+    stop: StopConditions,
+    solids: Vec<SolidInfo>,
+    solid_present: Vec<bool>,
+    all_boundary_x: Vec<Vec3>,
+    boundary_volume_m3: Real,
+    all_boundary_solid: Vec<u32>,
+    boundary: Boundary,
+    pub fluid: Fluid,
+    cells: CellIndex,
+    fluid_pairs: PairList,
+    boundary_pairs: PairList,
+    scratch_keys: Vec<u32>,
+    scratch_perm: Vec<u32>,
+    scratch_rho_b: Vec<Real>,
+    scratch_norm_rho: Vec<Real>,
+    time: Real,
+    steps: u64,
+    last_dt: Real,
+    initial_particles: usize,
+    outflow_mass: Real,
+    last: StepReport,
+    pub counters: Counters,
+}
+
+impl World {
+    pub fn new(setup: WorldSetup) -> Result<World, SphError> {
+        let bad = |m: String| Err(SphError::Setup(m));
+        if !(setup.spacing > 0.0) || !(setup.smoothing_length > 0.0) || !(setup.rest_density > 0.0) {
+            return bad("spacing, smoothing length and rest density must be > 0".into());
+        }
+        if !(setup.boundary_volume_m3 > 0.0) {
+            return bad("boundary particle volume must be > 0".into());
+        }
+        if setup.fluid_positions.is_empty() {
+            return bad("no fluid particles".into());
+        }
+        if setup.boundary_positions.len() != setup.boundary_solid.len() {
+            return bad("boundary_positions and boundary_solid differ in length".into());
+        }
+        if setup.boundary_solid.iter().any(|&s| s as usize >= setup.solids.len()) {
+            return bad("a boundary particle names a solid that does not exist".into());
+        }
+        let kernel = CubicSpline::new(setup.smoothing_length);
+        let grid = Grid::new(setup.domain_min, setup.domain_max, kernel.support_radius(), setup.periodic).map_err(SphError::Setup)?;
+        let n = setup.fluid_positions.len();
+        let v0 = if setup.fluid_velocities.is_empty() {
+            vec![Vec3::ZERO; n]
+        } else if setup.fluid_velocities.len() == n {
+            setup.fluid_velocities.clone()
+        } else {
+            return bad("fluid_velocities must be empty or one per particle".into());
+        };
+        let mass = setup.rest_density * setup.spacing.powi(3);
+        let method = match &setup.params.integrator {
+            Integrator::Dfsph(p) => Method::Dfsph(p.clone(), Dfsph::default()),
+            Integrator::Wcsph(p) => Method::Wcsph(p.clone(), Wcsph::default()),
+        };
+        let s0 = setup.rheology.initial_state();
+        let fluid = Fluid {
+            x: setup.fluid_positions.iter().map(|&x| grid.wrap(x)).collect(),
+            v: v0,
+            id: (0..n as u32).collect(),
+            rho: vec![setup.rest_density; n],
+            p: vec![0.0; n],
+            mu: vec![0.0; n],
+            shear_rate: vec![0.0; n],
+            wall_distance: vec![Real::INFINITY; n],
+            path: vec![0.0; n],
+            state: vec![s0; n],
+            kappa: vec![0.0; n],
+            kappa_v: vec![0.0; n],
+            visc_dv: vec![Vec3::ZERO; n],
+        };
+        let solid_present: Vec<bool> = setup.solids.iter().map(|s| s.remove_at_s.is_none_or(|t| t > setup.start_time_s)).collect();
+        let boundary = Boundary::new(&grid, setup.boundary_volume_m3, setup.rest_density, &setup.boundary_positions, &setup.boundary_solid, &solid_present);
+        let w = World {
+            kernel,
+            spacing: setup.spacing,
+            rest_density: setup.rest_density,
+            mass,
+            gravity: setup.gravity,
+            grid,
+            domain_min: setup.domain_min,
+            domain_max: setup.domain_max,
+            params: setup.params,
+            method,
+            viscosity: Weiler2018::default(),
+            rheology: setup.rheology,
+            distance: setup.distance,
+            outlets: setup.outlets,
+            probes: setup.probes,
+            stop: setup.stop,
+            solids: setup.solids,
+            solid_present,
+            all_boundary_x: setup.boundary_positions,
+            boundary_volume_m3: setup.boundary_volume_m3,
+            all_boundary_solid: setup.boundary_solid,
+            boundary,
+            fluid,
+            cells: CellIndex::default(),
+            fluid_pairs: PairList::default(),
+            boundary_pairs: PairList::default(),
+            scratch_keys: Vec::new(),
+            scratch_perm: Vec::new(),
+            scratch_rho_b: Vec::new(),
+            scratch_norm_rho: Vec::new(),
+            time: setup.start_time_s,
+            steps: 0,
+            last_dt: 0.0,
+            initial_particles: n,
+            outflow_mass: 0.0,
+            last: StepReport::default(),
+            counters: Counters::default(),
+        };
+        w.check_state()?;
+        Ok(w)
+    }
+
+    pub fn time(&self) -> Real {
+        self.time
+    }
+    pub fn mass(&self) -> Real {
+        self.mass
+    }
+    pub fn spacing(&self) -> Real {
+        self.spacing
+    }
+    pub fn rest_density(&self) -> Real {
+        self.rest_density
+    }
+    pub fn initial_particles(&self) -> usize {
+        self.initial_particles
+    }
+    pub fn outflow_mass(&self) -> Real {
+        self.outflow_mass
+    }
+    pub fn boundary_positions(&self) -> &[Vec3] {
+        &self.boundary.x
+    }
+    pub fn probes(&self) -> &[Probe] {
+        &self.probes
+    }
+    pub fn rheology(&self) -> &dyn Rheology {
+        self.rheology.as_ref()
+    }
+    pub fn last_step(&self) -> &StepReport {
+        &self.last
+    }
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// One time step, landing exactly on `target` time when it is near (output times): the
+    /// last one or two steps before it share the gap, so no sliver step is taken.
+    pub fn step(&mut self, target: Real) -> Result<StepReport, SphError> {
+        self.update_solids();
+        let mut c = std::mem::take(&mut self.counters);
+        timed(&mut c.neighbors, || self.neighbor_search());
+        let is_dfsph = matches!(self.method, Method::Dfsph(..));
+        let mut div = SolveStats::default();
+        if is_dfsph {
+            timed(&mut c.divergence, || {
+                self.compute_factors();
+                div = self.divergence_solve();
+            });
+        }
+        let dt = self.time_step(target)?;
+        let mut wc_err = 0.0;
+        if !is_dfsph {
+            timed(&mut c.pressure, || wc_err = self.wcsph_pressure(dt));
+        }
+        timed(&mut c.rheology, || self.update_rheology(dt));
+        let mut vit = 0;
+        timed(&mut c.viscosity, || vit = self.viscosity_solve(dt));
+        let mut pres = SolveStats::default();
+        if is_dfsph {
+            timed(&mut c.pressure, || pres = self.pressure_solve(dt));
+        } else {
+            pres.error = wc_err;
+        }
+        let r = timed(&mut c.advect, || self.advect(dt));
+        c.steps += 1;
+        c.viscosity_iterations += vit as u64;
+        c.pressure_iterations += pres.iterations as u64;
+        c.divergence_iterations += div.iterations as u64;
+        c.particle_steps += self.fluid.len() as u64;
+        self.counters = c;
+        r?;
+        let vmax = self.max_speed().0;
+        self.last = StepReport {
+            time: self.time,
+            dt,
+            cfl: vmax * dt / self.spacing,
+            pressure_iterations: pres.iterations,
+            divergence_iterations: div.iterations,
+            viscosity_iterations: vit,
+            density_error: pres.error,
+            fluid_particles: self.fluid.len(),
+        };
+        if pres.error > self.params.max_density_error {
+            return Err(self.diverged(0, "average density error", pres.error));
+        }
+        Ok(self.last)
+    }
+
+    /// Gates: remove solids whose time has come, and rebuild the boundary.
+    fn update_solids(&mut self) {
+        let mut changed = false;
+        for (k, s) in self.solids.iter().enumerate() {
+            if self.solid_present[k] && s.remove_at_s.is_some_and(|t| self.time >= t - 1e-12) {
+                self.solid_present[k] = false;
+                changed = true;
+            }
+        }
+        if changed {
+            self.boundary = Boundary::new(
+                &self.grid,
+                self.boundary_volume_m3,
+                self.rest_density,
+                &self.all_boundary_x,
+                &self.all_boundary_solid,
+                &self.solid_present,
+            );
+        }
+    }
+
+    /// Sort fluid by cell, build fluid-fluid and fluid-boundary lists, density by summation.
+    fn neighbor_search(&mut self) {
+        self.cells.sort(&self.grid, &self.fluid.x, &mut self.scratch_keys, &mut self.scratch_perm);
+        let perm = std::mem::take(&mut self.scratch_perm);
+        self.fluid.permute(&perm);
+        self.scratch_perm = perm;
+        let n = self.fluid.len();
+        let mvec = vec![self.mass; n];
+        let mut rho_f = vec![0.0; n];
+        self.fluid_pairs.build(&self.grid, &self.kernel, &self.fluid.x, &self.fluid.x, &self.cells, true, &mvec, &mut rho_f);
+        self.scratch_rho_b.resize(n, 0.0);
+        self.boundary_pairs.build(
+            &self.grid,
+            &self.kernel,
+            &self.fluid.x,
+            &self.boundary.x,
+            &self.boundary.cells,
+            false,
+            &self.boundary.mass,
+            &mut self.scratch_rho_b,
+        );
+        if matches!(self.method, Method::Dfsph(..)) {
+            let w0 = self.mass * self.kernel.w(0.0);
+            let rb = &self.scratch_rho_b;
+            self.fluid.rho.par_iter_mut().zip(rho_f.par_iter()).enumerate().for_each(|(i, (r, &f))| *r = w0 + f + rb[i]);
+        }
+        let inv = 1.0 / self.rest_density;
+        self.scratch_norm_rho.clear();
+        self.scratch_norm_rho.par_extend(self.fluid.rho.par_iter().map(|r| r * inv));
+    }
+
+    fn hood(&self) -> Hood<'_> {
+        Hood { fluid: &self.fluid_pairs, boundary: &self.boundary_pairs, boundary_volume: &self.boundary.volume }
+    }
+
+    fn volume(&self) -> Real {
+        self.mass / self.rest_density
+    }
+
+    fn compute_factors(&mut self) {
+        let vol = self.volume();
+        let mut m = std::mem::replace(&mut self.method, Method::Wcsph(WcsphParams { sound_speed_m_s: 0.0, delta: 0.0, cfl_acoustic: 0.0 }, Wcsph::default()));
+        if let Method::Dfsph(_, d) = &mut m {
+            d.compute_factors(&self.hood(), vol);
+        }
+        self.method = m;
+    }
+
+    fn divergence_solve(&mut self) -> SolveStats {
+        let vol = self.volume();
+        let dt = if self.last_dt > 0.0 { self.last_dt } else { return SolveStats::default() };
+        let mut m = std::mem::replace(&mut self.method, Method::Wcsph(WcsphParams { sound_speed_m_s: 0.0, delta: 0.0, cfl_acoustic: 0.0 }, Wcsph::default()));
+        let mut st = SolveStats::default();
+        if let Method::Dfsph(p, d) = &mut m {
+            if p.divergence_solver {
+                let mut v = std::mem::take(&mut self.fluid.v);
+                let mut kv = std::mem::take(&mut self.fluid.kappa_v);
+                st = d.divergence_solve(&self.hood(), p, &mut v, &self.scratch_norm_rho, &mut kv, dt, vol);
+                self.fluid.v = v;
+                self.fluid.kappa_v = kv;
+            }
+        }
+        self.method = m;
+        st
+    }
+
+    fn pressure_solve(&mut self, dt: Real) -> SolveStats {
+        let vol = self.volume();
+        let mut m = std::mem::replace(&mut self.method, Method::Wcsph(WcsphParams { sound_speed_m_s: 0.0, delta: 0.0, cfl_acoustic: 0.0 }, Wcsph::default()));
+        let mut st = SolveStats::default();
+        if let Method::Dfsph(p, d) = &mut m {
+            let mut v = std::mem::take(&mut self.fluid.v);
+            let mut k = std::mem::take(&mut self.fluid.kappa);
+            st = d.pressure_solve(&self.hood(), p, &mut v, &self.scratch_norm_rho, &mut k, dt, vol);
+            self.fluid.v = v;
+            self.fluid.kappa = k;
+            let inv = 1.0 / self.rest_density;
+            let (rho, kap) = (&self.fluid.rho, &self.fluid.kappa);
+            self.fluid.p.par_iter_mut().enumerate().for_each(|(i, p)| *p = kap[i] * rho[i] * rho[i] * inv);
+        }
+        self.method = m;
+        st
+    }
+
+    /// WCSPH: pressure from the EOS, v += dt a_p, rho += dt drho/dt. Returns the density error.
+    fn wcsph_pressure(&mut self, dt: Real) -> Real {
+        let (rho0, h, mass) = (self.rest_density, self.kernel.smoothing_length(), self.mass);
+        let mut m = std::mem::replace(&mut self.method, Method::Dfsph(DfsphParams::default(), Dfsph::default()));
+        if let Method::Wcsph(p, w) = &mut m {
+            let pp = p.clone();
+            self.fluid.p.par_iter_mut().zip(self.fluid.rho.par_iter()).for_each(|(pr, &r)| *pr = Wcsph::pressure(&pp, r, rho0));
+            w.rates(&self.hood(), p, &self.fluid.rho, &self.fluid.p, &self.fluid.v, mass, rho0, h);
+            let (a, d) = (&w.accel, &w.drho);
+            self.fluid.v.par_iter_mut().zip(a.par_iter()).for_each(|(v, &a)| *v += a * dt);
+            self.fluid.rho.par_iter_mut().zip(d.par_iter()).for_each(|(r, &d)| *r += d * dt);
+        }
+        self.method = m;
+        let n = self.fluid.len();
+        let rho = &self.fluid.rho;
+        reduce::sum(n, |i| (rho[i] / rho0 - 1.0).abs()) / n.max(1) as Real
+    }
+
+    /// CFL time step, dt = cfl dx / v_max, within [min_dt, max_dt]; WCSPH adds the acoustic limit.
+    fn time_step(&mut self, target: Real) -> Result<Real, SphError> {
+        let (vmax, _) = self.max_speed();
+        let g = self.gravity.norm();
+        let v_eff = vmax + g * self.last_dt.max(self.params.min_dt_s);
+        let mut dt = if v_eff > 0.0 { self.params.cfl * self.spacing / v_eff } else { self.params.max_dt_s };
+        if let Method::Wcsph(p, _) = &self.method {
+            dt = dt.min(p.cfl_acoustic * self.kernel.smoothing_length() / (p.sound_speed_m_s + vmax));
+        }
+        dt = dt.min(self.params.max_dt_s);
+        if dt < self.params.min_dt_s {
+            let (v, i) = self.max_speed();
+            return Err(self.diverged(i, "speed (time step below min_dt_s)", v));
+        }
+        // land on gate times
+        for (k, s) in self.solids.iter().enumerate() {
+            if let Some(t) = s.remove_at_s {
+                if self.solid_present[k] && t > self.time {
+                    dt = dt.min(t - self.time);
+                }
+            }
+        }
+        let remaining = target - self.time;
+        if remaining > 0.0 {
+            if remaining <= dt * (1.0 + 1e-9) {
+                dt = remaining;
+            } else if remaining < 2.0 * dt {
+                dt = 0.5 * remaining;
+            }
+        }
+        self.last_dt = dt;
+        Ok(dt)
+    }
+
+    fn max_speed(&self) -> (Real, usize) {
+        let v = &self.fluid.v;
+        let (m, i) = reduce::max_with_index(v.len(), |i| v[i].norm2());
+        (m.max(0.0).sqrt(), i)
+    }
+
+    /// Strain rate, wall distance and apparent viscosity per particle (the rheology plug-in).
+    fn update_rheology(&mut self, dt: Real) {
+        let n = self.fluid.len();
+        let vol_b = &self.boundary.volume;
+        let (rho, v, x) = (&self.fluid.rho, &self.fluid.v, &self.fluid.x);
+        let mass = self.mass;
+        // wall distance
+        if let Some(df) = &self.distance {
+            let t = self.time;
+            self.fluid.wall_distance.par_iter_mut().zip(x.par_iter()).for_each(|(d, &x)| *d = df.distance(x, t));
+        }
+        // velocity gradient grad v_i = sum_j V_j (v_j - v_i) (x) gradW_ij + walls (v_b = 0)
+        let mut d_tensor = vec![Sym3::default(); n];
+        PairList::gather2(&mut d_tensor, &self.fluid_pairs, &self.boundary_pairs, |i, nf, nb| {
+            let vi = v[i];
+            let mut g = [[0.0; 3]; 3];
+            for k in 0..nf.len() {
+                let j = nf.j[k] as usize;
+                let dv = v[j] - vi;
+                let gw = nf.x[k] * (nf.gf[k] * mass / rho[j]);
+                for a in 0..3 {
+                    for b in 0..3 {
+                        g[a][b] += dv[a] * gw[b];
+                    }
+                }
+            }
+            for k in 0..nb.len() {
+                let gw = nb.x[k] * (nb.gf[k] * vol_b[nb.j[k] as usize]);
+                for a in 0..3 {
+                    for b in 0..3 {
+                        g[a][b] -= vi[a] * gw[b];
+                    }
+                }
+            }
+            Sym3::sym_of(&g)
+        });
+        let rh = self.rheology.as_ref();
+        let (time, rho0) = (self.time, self.rest_density);
+        let f = &mut self.fluid;
+        f.mu.par_iter_mut()
+            .zip(f.shear_rate.par_iter_mut())
+            .zip(f.state.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, ((mu, gd), st))| {
+                let d = d_tensor[i];
+                *gd = (2.0 * d.ddot_self()).sqrt();
+                let inp = RheologyInput {
+                    strain_rate: d,
+                    shear_rate: *gd,
+                    pressure: f.p[i],
+                    wall_distance: f.wall_distance[i],
+                    path_length: f.path[i],
+                    dt,
+                    time,
+                    rest_density: rho0,
+                };
+                *mu = rh.apparent_viscosity(&inp, st);
+            });
+    }
+
+    /// v* = v + dt g, then the implicit viscosity solve. Returns CG iterations.
+    fn viscosity_solve(&mut self, dt: Real) -> usize {
+        let g = self.gravity;
+        self.fluid.v.par_iter_mut().for_each(|v| *v += g * dt);
+        let sys = ViscousSystem {
+            fluid: &self.fluid_pairs,
+            boundary: &self.boundary_pairs,
+            boundary_volume: &self.boundary.volume,
+            mass: self.mass,
+            density: &self.fluid.rho,
+            viscosity: &self.fluid.mu,
+            smoothing_length: self.kernel.smoothing_length(),
+            dt,
+        };
+        if self.fluid.mu.iter().all(|&m| m == 0.0) {
+            return 0;
+        }
+        let (it, _res) = self.viscosity.solve(&sys, &self.params.viscosity, &mut self.fluid.v, &mut self.fluid.visc_dv);
+        it
+    }
+
+    /// x += dt v; path length; periodic wrap; outlets; divergence checks.
+    fn advect(&mut self, dt: Real) -> Result<(), SphError> {
+        let grid = &self.grid;
+        let f = &mut self.fluid;
+        f.x.par_iter_mut().zip(f.v.par_iter()).zip(f.path.par_iter_mut()).for_each(|((x, &v), s)| {
+            *x = grid.wrap(*x + v * dt);
+            *s += v.norm() * dt;
+        });
+        self.time += dt;
+        self.steps += 1;
+        if !self.outlets.is_empty() {
+            let keep: Vec<bool> = self.fluid.x.par_iter().map(|&x| !self.outlets.iter().any(|o| o.contains(x))).collect();
+            let removed = keep.iter().filter(|k| !**k).count();
+            if removed > 0 {
+                self.outflow_mass += removed as Real * self.mass;
+                self.fluid.retain(&keep);
+            }
+        }
+        self.check_state()
+    }
+
+    fn check_state(&self) -> Result<(), SphError> {
+        let f = &self.fluid;
+        let (lo, hi) = (self.domain_min, self.domain_max);
+        let per = self.grid.periodic;
+        let bad = f
+            .x
+            .par_iter()
+            .zip(f.v.par_iter())
+            .enumerate()
+            .find_first(|(_, (x, v))| !x.is_finite() || !v.is_finite() || (0..3).any(|a| !per[a] && (x[a] < lo[a] || x[a] > hi[a])));
+        if let Some((i, (x, v))) = bad {
+            let id = f.id[i];
+            return Err(if !v.is_finite() {
+                SphError::Diverged { time: self.time, particle: id, quantity: "velocity".into(), value: v.norm() }
+            } else if !x.is_finite() {
+                SphError::Diverged { time: self.time, particle: id, quantity: "position".into(), value: x.norm() }
+            } else {
+                let a = (0..3).find(|&a| x[a] < lo[a] || x[a] > hi[a]).unwrap_or(0);
+                SphError::Diverged {
+                    time: self.time,
+                    particle: id,
+                    quantity: format!("position {} (left the domain [{}, {}])", ["x", "y", "z"][a], lo[a], hi[a]),
+                    value: x[a],
+                }
+            });
+        }
+        Ok(())
+    }
+
+    fn diverged(&self, i: usize, quantity: &str, value: Real) -> SphError {
+        let particle = self.fluid.id.get(i).copied().unwrap_or(0);
+        SphError::Diverged { time: self.time, particle, quantity: quantity.into(), value }
+    }
+
+    /// The current sample (probes, energy, outflow).
+    pub fn sample(&self) -> Sample {
+        let f = &self.fluid;
+        let n = f.len();
+        let m = self.mass;
+        let ke = reduce::sum(n, |i| 0.5 * m * f.v[i].norm2());
+        let probes = self
+            .probes
+            .iter()
+            .map(|p| match &p.kind {
+                ProbeKind::CountPast(hs) => reduce::sum(n, |i| if hs.contains(f.x[i]) { 1.0 } else { 0.0 }),
+                ProbeKind::Front { origin, direction, within } => {
+                    let d = direction.normalized();
+                    let (v, _) = reduce::max_with_index(n, |i| {
+                        let x = f.x[i];
+                        if within.as_ref().is_some_and(|w| !w.contains(x)) {
+                            Real::NEG_INFINITY
+                        } else {
+                            (x - *origin).dot(d)
+                        }
+                    });
+                    if v.is_finite() {
+                        v
+                    } else {
+                        0.0
+                    }
+                }
+            })
+            .collect();
+        Sample {
+            time: self.time,
+            outflow_mass: self.outflow_mass,
+            probes,
+            kinetic_energy: ke,
+            max_speed: self.max_speed().0,
+            density_error: self.last.density_error,
+            fluid_particles: n,
+        }
+    }
+
+    /// Runs until `end_time` (or a stop condition), calling `on_sample` at the start, every
+    /// `output_interval` and at the end, and `on_step` after every step.
+    pub fn run(
+        &mut self,
+        end_time: Real,
+        output_interval: Real,
+        on_sample: &mut dyn FnMut(&World, &Sample),
+        on_step: &mut dyn FnMut(&World, &StepReport),
+    ) -> Result<StopReason, SphError> {
+        let eps = 1e-9 * output_interval.max(1e-9);
+        let t0 = self.time;
+        on_sample(self, &self.sample());
+        let mut k = 1u64;
+        let mut last_sampled = t0;
+        loop {
+            if let Some(r) = self.stop_reason(end_time, eps) {
+                if self.time > last_sampled + eps {
+                    on_sample(self, &self.sample());
+                }
+                return Ok(r);
+            }
+            let next = t0 + k as Real * output_interval;
+            let remaining = next.min(end_time) - self.time;
+            // land exactly on output times; the last two steps before one share the gap
+            // land exactly on output times with equal steps (no sliver step before an output)
+            let r = self.step(self.time + remaining)?;
+            on_step(self, &r);
+            if self.time >= next - eps {
+                on_sample(self, &self.sample());
+                last_sampled = self.time;
+                k += 1;
+            }
+        }
+    }
+
+    fn stop_reason(&self, end_time: Real, eps: Real) -> Option<StopReason> {
+        if self.time >= end_time - eps {
+            return Some(StopReason::EndTime);
+        }
+        if self.stop.when_fluid_gone && self.fluid.is_empty() {
+            return Some(StopReason::FluidGone);
+        }
+        if self.time >= self.stop.min_time_s && self.steps > 0 {
+            if let Some(ke) = self.stop.kinetic_energy_below_j {
+                if self.sample().kinetic_energy < ke {
+                    return Some(StopReason::KineticEnergy);
+                }
+            }
+            if let Some(fr) = self.stop.fluid_fraction_below {
+                if (self.fluid.len() as Real) < fr * self.initial_particles as Real {
+                    return Some(StopReason::FluidFraction);
+                }
+            }
+        }
+        None
+    }
+}
+
