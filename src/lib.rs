@@ -2,5 +2,9 @@
 //!
 //! Layers point one way: `sph` <- `rheology` <- `scene` <- ... <- `cli` (see ARCHITECTURE.md).
 
+pub mod case;
+pub mod cli;
+pub mod output;
 pub mod rheology;
+pub mod scene;
 pub mod sph;

@@ -27,20 +27,26 @@ pub enum Regularisation {
 impl Default for Regularisation {
     fn default() -> Self {
         // Assumption (not the paper's): 1e4 Pa s unyielded viscosity.
-        Regularisation::Biviscous { max_viscosity_pa_s: 1.0e4 }
+        Regularisation::Biviscous {
+            max_viscosity_pa_s: 1.0e4,
+        }
     }
 }
 
 impl Regularisation {
     pub fn validate(&self) -> Result<(), String> {
         let (key, v) = match self {
-            Regularisation::Biviscous { max_viscosity_pa_s } => ("max_viscosity_pa_s", *max_viscosity_pa_s),
+            Regularisation::Biviscous { max_viscosity_pa_s } => {
+                ("max_viscosity_pa_s", *max_viscosity_pa_s)
+            }
             Regularisation::Papanastasiou { exponent_s } => ("exponent_s", *exponent_s),
         };
         if v.is_finite() && v > 0.0 {
             Ok(())
         } else {
-            Err(format!("rheology.regularisation.{key} = {v}: expected a finite value > 0"))
+            Err(format!(
+                "rheology.regularisation.{key} = {v}: expected a finite value > 0"
+            ))
         }
     }
 }
@@ -69,7 +75,11 @@ impl Bingham {
             Regularisation::Papanastasiou { exponent_s: m } => {
                 let x = m * gd;
                 // (1 - exp(-x))/gd, with its limit m at gd -> 0
-                let f = if x < 1e-8 { m * (1.0 - 0.5 * x) } else { -(-x).exp_m1() / gd };
+                let f = if x < 1e-8 {
+                    m * (1.0 - 0.5 * x)
+                } else {
+                    -(-x).exp_m1() / gd
+                };
                 eta + t0 * f
             }
         }
@@ -93,7 +103,11 @@ impl Rheology for Bingham {
         &["unyielded"]
     }
     fn apparent_viscosity(&self, input: &RheologyInput, state: &mut StateSlots) -> Real {
-        state[0] = if self.unyielded(input.shear_rate) { 1.0 } else { 0.0 };
+        state[0] = if self.unyielded(input.shear_rate) {
+            1.0
+        } else {
+            0.0
+        };
         self.viscosity_at(input.shear_rate)
     }
 }
@@ -107,7 +121,9 @@ mod tests {
         let b = Bingham {
             yield_stress_pa: 100.0,
             plastic_viscosity_pa_s: 10.0,
-            regularisation: Regularisation::Biviscous { max_viscosity_pa_s: 1e4 },
+            regularisation: Regularisation::Biviscous {
+                max_viscosity_pa_s: 1e4,
+            },
         };
         assert_eq!(b.viscosity_at(0.0), 1e4);
         // far above yield: tau = tau_0 + eta gd

@@ -40,12 +40,18 @@ impl RheologyConfig {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err(format!("rheology.{key} = {v}: expected a finite value >= 0"))
+                Err(format!(
+                    "rheology.{key} = {v}: expected a finite value >= 0"
+                ))
             }
         };
         match self {
             RheologyConfig::Newtonian { viscosity_pa_s } => pos("viscosity_pa_s", *viscosity_pa_s),
-            RheologyConfig::Bingham { yield_stress_pa, plastic_viscosity_pa_s, regularisation } => {
+            RheologyConfig::Bingham {
+                yield_stress_pa,
+                plastic_viscosity_pa_s,
+                regularisation,
+            } => {
                 pos("yield_stress_pa", *yield_stress_pa)?;
                 pos("plastic_viscosity_pa_s", *plastic_viscosity_pa_s)?;
                 regularisation.validate()
@@ -56,9 +62,15 @@ impl RheologyConfig {
     pub fn build(&self) -> Arc<dyn Rheology> {
         match self.clone() {
             RheologyConfig::Newtonian { viscosity_pa_s } => Arc::new(Newtonian { viscosity_pa_s }),
-            RheologyConfig::Bingham { yield_stress_pa, plastic_viscosity_pa_s, regularisation } => {
-                Arc::new(Bingham { yield_stress_pa, plastic_viscosity_pa_s, regularisation })
-            }
+            RheologyConfig::Bingham {
+                yield_stress_pa,
+                plastic_viscosity_pa_s,
+                regularisation,
+            } => Arc::new(Bingham {
+                yield_stress_pa,
+                plastic_viscosity_pa_s,
+                regularisation,
+            }),
         }
     }
 }

@@ -19,9 +19,20 @@ pub struct Boundary {
 
 impl Boundary {
     /// Builds from positions, keeping only the particles whose solid is `present`.
-    pub fn new(grid: &Grid, volume_m3: Real, rho0: Real, x: &[Vec3], solid: &[u32], present: &[bool]) -> Boundary {
-        let (xs, ss): (Vec<Vec3>, Vec<u32>) =
-            x.iter().zip(solid).filter(|(_, &s)| present[s as usize]).map(|(&p, &s)| (p, s)).unzip();
+    pub fn new(
+        grid: &Grid,
+        volume_m3: Real,
+        rho0: Real,
+        x: &[Vec3],
+        solid: &[u32],
+        present: &[bool],
+    ) -> Boundary {
+        let (xs, ss): (Vec<Vec3>, Vec<u32>) = x
+            .iter()
+            .zip(solid)
+            .filter(|(_, &s)| present[s as usize])
+            .map(|(&p, &s)| (p, s))
+            .unzip();
         let mut cells = CellIndex::default();
         let (mut keys, mut perm) = (Vec::new(), Vec::new());
         cells.sort(grid, &xs, &mut keys, &mut perm);
@@ -29,6 +40,12 @@ impl Boundary {
         let solid: Vec<u32> = perm.iter().map(|&p| ss[p as usize]).collect();
         let volume = vec![volume_m3; x.len()];
         let mass = volume.iter().map(|v| v * rho0).collect();
-        Boundary { x, solid, volume, mass, cells }
+        Boundary {
+            x,
+            solid,
+            volume,
+            mass,
+            cells,
+        }
     }
 }

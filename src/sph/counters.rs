@@ -19,7 +19,12 @@ pub struct Counters {
 
 impl Counters {
     pub fn total(&self) -> Duration {
-        self.neighbors + self.divergence + self.rheology + self.viscosity + self.pressure + self.advect
+        self.neighbors
+            + self.divergence
+            + self.rheology
+            + self.viscosity
+            + self.pressure
+            + self.advect
     }
     /// Stage names and seconds, in step order.
     pub fn stages(&self) -> [(&'static str, f64); 6] {

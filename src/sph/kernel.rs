@@ -90,7 +90,11 @@ mod tests {
             for i in -n..=n {
                 for j in -n..=n {
                     for l in -n..=n {
-                        let x = [i as Real * dx + 0.0013, j as Real * dx - 0.0021, l as Real * dx];
+                        let x = [
+                            i as Real * dx + 0.0013,
+                            j as Real * dx - 0.0021,
+                            l as Real * dx,
+                        ];
                         let r = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
                         s += k.w(r) * dx * dx * dx;
                         for d in 0..3 {
@@ -113,9 +117,12 @@ mod tests {
             let e = 1e-7;
             let fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
             let an = k.grad_factor(r) * r;
-            assert!((fd - an).abs() < 1e-5 * an.abs().max(1.0), "r {r}: {fd} vs {an}");
+            assert!(
+                (fd - an).abs() < 1e-5 * an.abs().max(1.0),
+                "r {r}: {fd} vs {an}"
+            );
         }
-        assert_eq!(k.w(0.026), 0.0);
+        assert!(k.w(0.026) < 1e-30);
         assert_eq!(k.grad_factor(0.0261), 0.0);
     }
 

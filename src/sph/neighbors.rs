@@ -25,7 +25,12 @@ pub struct Grid {
 
 impl Grid {
     /// Grid over [min, max] with cells >= `support_radius`. Periodic axes need at least 3 cells.
-    pub fn new(min: Vec3, max: Vec3, support_radius: Real, periodic: [bool; 3]) -> Result<Grid, String> {
+    pub fn new(
+        min: Vec3,
+        max: Vec3,
+        support_radius: Real,
+        periodic: [bool; 3],
+    ) -> Result<Grid, String> {
         let mut dims = [1usize; 3];
         let mut inv_cell = [0.0; 3];
         let length = max - min;
@@ -49,7 +54,13 @@ impl Grid {
                 inv_cell[d] = 1.0 / support_radius;
             }
         }
-        Ok(Grid { origin: min, inv_cell, dims, periodic, length })
+        Ok(Grid {
+            origin: min,
+            inv_cell,
+            dims,
+            periodic,
+            length,
+        })
     }
 
     pub fn num_cells(&self) -> usize {
@@ -62,7 +73,11 @@ impl Grid {
         let mut c = [0usize; 3];
         for d in 0..3 {
             let f = ((x[d] - self.origin[d]) * self.inv_cell[d]).floor();
-            c[d] = if f <= 0.0 { 0 } else { (f as usize).min(self.dims[d] - 1) };
+            c[d] = if f <= 0.0 {
+                0
+            } else {
+                (f as usize).min(self.dims[d] - 1)
+            };
         }
         c
     }
@@ -221,8 +236,15 @@ pub struct PairList {
 impl PairChunk {
     #[inline(always)]
     pub fn nbrs(&self, local: usize) -> Nbrs<'_> {
-        let (lo, hi) = (self.offsets[local] as usize, self.offsets[local + 1] as usize);
-        Nbrs { j: &self.j[lo..hi], x: &self.x[lo..hi], gf: &self.gf[lo..hi] }
+        let (lo, hi) = (
+            self.offsets[local] as usize,
+            self.offsets[local + 1] as usize,
+        );
+        Nbrs {
+            j: &self.j[lo..hi],
+            x: &self.x[lo..hi],
+            gf: &self.gf[lo..hi],
+        }
     }
 }
 
@@ -311,7 +333,13 @@ impl PairList {
 }
 
 /// O(N^2) reference search: sorted neighbour index lists (the test oracle).
-pub fn naive_neighbors(grid: &Grid, kernel: &CubicSpline, queries: &[Vec3], points: &[Vec3], same: bool) -> Vec<Vec<u32>> {
+pub fn naive_neighbors(
+    grid: &Grid,
+    kernel: &CubicSpline,
+    queries: &[Vec3],
+    points: &[Vec3],
+    same: bool,
+) -> Vec<Vec<u32>> {
     queries
         .iter()
         .enumerate()
@@ -319,7 +347,9 @@ pub fn naive_neighbors(grid: &Grid, kernel: &CubicSpline, queries: &[Vec3], poin
             let mut v: Vec<u32> = points
                 .iter()
                 .enumerate()
-                .filter(|&(j, &xj)| !(same && i == j) && grid.delta(xi, xj).norm2() < kernel.support_radius2())
+                .filter(|&(j, &xj)| {
+                    !(same && i == j) && grid.delta(xi, xj).norm2() < kernel.support_radius2()
+                })
                 .map(|(j, _)| j as u32)
                 .collect();
             v.sort_unstable();
@@ -333,7 +363,9 @@ mod tests {
     use super::*;
 
     fn lcg(seed: &mut u64) -> Real {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((*seed >> 11) as Real) / ((1u64 << 53) as Real)
     }
 
@@ -343,7 +375,9 @@ mod tests {
         let max = Vec3::new(0.2, 0.1, 0.12);
         let grid = Grid::new(min, max, k.support_radius(), periodic).unwrap();
         let mut s = 7u64;
-        let pts: Vec<Vec3> = (0..1500).map(|_| Vec3::new(0.2 * lcg(&mut s), 0.1 * lcg(&mut s), 0.12 * lcg(&mut s))).collect();
+        let pts: Vec<Vec3> = (0..1500)
+            .map(|_| Vec3::new(0.2 * lcg(&mut s), 0.1 * lcg(&mut s), 0.12 * lcg(&mut s)))
+            .collect();
         let mut cells = CellIndex::default();
         let (mut keys, mut perm) = (Vec::new(), Vec::new());
         cells.sort(&grid, &pts, &mut keys, &mut perm);

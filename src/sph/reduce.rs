@@ -43,7 +43,8 @@ pub fn max_with_index(n: usize, f: impl Fn(usize) -> Real + Sync) -> (Real, usiz
             best
         })
         .collect();
-    partial
-        .into_iter()
-        .fold((Real::NEG_INFINITY, 0), |a, b| if b.0 > a.0 { b } else { a })
+    partial.into_iter().fold(
+        (Real::NEG_INFINITY, 0),
+        |a, b| if b.0 > a.0 { b } else { a },
+    )
 }

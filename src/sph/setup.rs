@@ -29,7 +29,10 @@ pub struct HalfSpace {
 
 impl HalfSpace {
     pub fn new(point: Vec3, normal: Vec3) -> Self {
-        HalfSpace { point, normal: normal.normalized() }
+        HalfSpace {
+            point,
+            normal: normal.normalized(),
+        }
     }
     #[inline]
     pub fn signed(&self, x: Vec3) -> Real {
@@ -48,7 +51,11 @@ pub enum ProbeKind {
     CountPast(HalfSpace),
     /// Flow front: the largest `(x - origin) . direction` over fluid particles, in m
     /// (0 when no fluid is left). Optionally only particles inside `within`.
-    Front { origin: Vec3, direction: Vec3, within: Option<HalfSpace> },
+    Front {
+        origin: Vec3,
+        direction: Vec3,
+        within: Option<HalfSpace>,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -126,7 +133,11 @@ pub struct ViscosityParams {
 
 impl Default for ViscosityParams {
     fn default() -> Self {
-        ViscosityParams { tolerance: 1e-3, max_iterations: 500, boundary_factor: 1.0 }
+        ViscosityParams {
+            tolerance: 1e-3,
+            max_iterations: 500,
+            boundary_factor: 1.0,
+        }
     }
 }
 

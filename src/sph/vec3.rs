@@ -35,10 +35,18 @@ impl Vec3 {
         self.0.iter().all(|v| v.is_finite())
     }
     pub fn min(self, o: Vec3) -> Vec3 {
-        Vec3([self.0[0].min(o.0[0]), self.0[1].min(o.0[1]), self.0[2].min(o.0[2])])
+        Vec3([
+            self.0[0].min(o.0[0]),
+            self.0[1].min(o.0[1]),
+            self.0[2].min(o.0[2]),
+        ])
     }
     pub fn max(self, o: Vec3) -> Vec3 {
-        Vec3([self.0[0].max(o.0[0]), self.0[1].max(o.0[1]), self.0[2].max(o.0[2])])
+        Vec3([
+            self.0[0].max(o.0[0]),
+            self.0[1].max(o.0[1]),
+            self.0[2].max(o.0[2]),
+        ])
     }
     /// Unit vector in this direction (the zero vector stays zero).
     pub fn normalized(self) -> Vec3 {
@@ -163,7 +171,7 @@ impl Sym3 {
     /// Inverse of a symmetric positive definite tensor; None when (near) singular.
     pub fn inverse(&self) -> Option<Sym3> {
         let [a, d, f, b, c, e] = self.0; // xx yy zz xy xz yz
-        // matrix [[a b c][b d e][c e f]]
+                                         // matrix [[a b c][b d e][c e f]]
         let c00 = d * f - e * e;
         let c01 = c * e - b * f;
         let c02 = b * e - c * d;
@@ -175,7 +183,14 @@ impl Sym3 {
         let c12 = b * c - a * e;
         let c22 = a * d - b * b;
         let inv = 1.0 / det;
-        Some(Sym3([c00 * inv, c11 * inv, c22 * inv, c01 * inv, c02 * inv, c12 * inv]))
+        Some(Sym3([
+            c00 * inv,
+            c11 * inv,
+            c22 * inv,
+            c01 * inv,
+            c02 * inv,
+            c12 * inv,
+        ]))
     }
 }
 

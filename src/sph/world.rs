@@ -17,7 +17,12 @@ use std::sync::Arc;
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
 pub enum SphError {
     #[error("simulation diverged at t = {time:.6} s: particle {particle}: {quantity} = {value}")]
-    Diverged { time: Real, particle: u32, quantity: String, value: Real },
+    Diverged {
+        time: Real,
+        particle: u32,
+        quantity: String,
+        value: Real,
+    },
     #[error("invalid solver setup: {0}")]
     Setup(String),
 }
@@ -66,7 +71,12 @@ impl Fluid {
                 *v = out;
             }
         }
-        let (fv, fu, fr, fs) = (p::<Vec3>(perm), p::<u32>(perm), p::<Real>(perm), p::<StateSlots>(perm));
+        let (fv, fu, fr, fs) = (
+            p::<Vec3>(perm),
+            p::<u32>(perm),
+            p::<Real>(perm),
+            p::<StateSlots>(perm),
+        );
         fv(&mut self.x);
         fv(&mut self.v);
         fu(&mut self.id);
@@ -88,7 +98,12 @@ impl Fluid {
                 v.retain(|_| *k.next().unwrap());
             }
         }
-        let (a, b, c, d) = (r::<Vec3>(keep), r::<u32>(keep), r::<Real>(keep), r::<StateSlots>(keep));
+        let (a, b, c, d) = (
+            r::<Vec3>(keep),
+            r::<u32>(keep),
+            r::<Real>(keep),
+            r::<StateSlots>(keep),
+        );
         a(&mut self.x);
         a(&mut self.v);
         b(&mut self.id);
@@ -103,6 +118,20 @@ impl Fluid {
         c(&mut self.kappa_v);
         a(&mut self.visc_dv);
     }
+}
+
+/// sum_j W(x_ij) dx^3 over an infinite cubic lattice of spacing `dx`.
+pub fn lattice_sum(kernel: &CubicSpline, dx: Real) -> Real {
+    let n = (kernel.support_radius() / dx).ceil() as i64 + 1;
+    let mut s = 0.0;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                s += kernel.w(Vec3::new(i as Real, j as Real, k as Real).norm() * dx);
+            }
+        }
+    }
+    s * dx.powi(3)
 }
 
 /// One output sample.
@@ -163,6 +192,9 @@ pub struct World {
     params: SolverParams,
     method: Method,
     viscosity: Weiler2018,
+    viscosity_correction: Real,
+    /// sum_j W_ij dx^3 over a cubic lattice (the resting density over rho0).
+    lattice_density: Real,
     rheology: Arc<dyn Rheology>,
     distance: Option<Arc<dyn DistanceField>>,
     outlets: Vec<HalfSpace>,
@@ -185,6 +217,8 @@ pub struct World {
     time: Real,
     steps: u64,
     last_dt: Real,
+    /// dt the divergence solver of this step used (0 if it did not run).
+    div_dt: Real,
     initial_particles: usize,
     outflow_mass: Real,
     last: StepReport,
@@ -194,7 +228,8 @@ pub struct World {
 impl World {
     pub fn new(setup: WorldSetup) -> Result<World, SphError> {
         let bad = |m: String| Err(SphError::Setup(m));
-        if !(setup.spacing > 0.0) || !(setup.smoothing_length > 0.0) || !(setup.rest_density > 0.0) {
+        if !(setup.spacing > 0.0) || !(setup.smoothing_length > 0.0) || !(setup.rest_density > 0.0)
+        {
             return bad("spacing, smoothing length and rest density must be > 0".into());
         }
         if !(setup.boundary_volume_m3 > 0.0) {
@@ -206,11 +241,21 @@ impl World {
         if setup.boundary_positions.len() != setup.boundary_solid.len() {
             return bad("boundary_positions and boundary_solid differ in length".into());
         }
-        if setup.boundary_solid.iter().any(|&s| s as usize >= setup.solids.len()) {
+        if setup
+            .boundary_solid
+            .iter()
+            .any(|&s| s as usize >= setup.solids.len())
+        {
             return bad("a boundary particle names a solid that does not exist".into());
         }
         let kernel = CubicSpline::new(setup.smoothing_length);
-        let grid = Grid::new(setup.domain_min, setup.domain_max, kernel.support_radius(), setup.periodic).map_err(SphError::Setup)?;
+        let grid = Grid::new(
+            setup.domain_min,
+            setup.domain_max,
+            kernel.support_radius(),
+            setup.periodic,
+        )
+        .map_err(SphError::Setup)?;
         let n = setup.fluid_positions.len();
         let v0 = if setup.fluid_velocities.is_empty() {
             vec![Vec3::ZERO; n]
@@ -226,7 +271,11 @@ impl World {
         };
         let s0 = setup.rheology.initial_state();
         let fluid = Fluid {
-            x: setup.fluid_positions.iter().map(|&x| grid.wrap(x)).collect(),
+            x: setup
+                .fluid_positions
+                .iter()
+                .map(|&x| grid.wrap(x))
+                .collect(),
             v: v0,
             id: (0..n as u32).collect(),
             rho: vec![setup.rest_density; n],
@@ -240,8 +289,19 @@ impl World {
             kappa_v: vec![0.0; n],
             visc_dv: vec![Vec3::ZERO; n],
         };
-        let solid_present: Vec<bool> = setup.solids.iter().map(|s| s.remove_at_s.is_none_or(|t| t > setup.start_time_s)).collect();
-        let boundary = Boundary::new(&grid, setup.boundary_volume_m3, setup.rest_density, &setup.boundary_positions, &setup.boundary_solid, &solid_present);
+        let solid_present: Vec<bool> = setup
+            .solids
+            .iter()
+            .map(|s| s.remove_at_s.is_none_or(|t| t > setup.start_time_s))
+            .collect();
+        let boundary = Boundary::new(
+            &grid,
+            setup.boundary_volume_m3,
+            setup.rest_density,
+            &setup.boundary_positions,
+            &setup.boundary_solid,
+            &solid_present,
+        );
         let w = World {
             kernel,
             spacing: setup.spacing,
@@ -254,6 +314,11 @@ impl World {
             params: setup.params,
             method,
             viscosity: Weiler2018::default(),
+            lattice_density: lattice_sum(&kernel, setup.spacing),
+            viscosity_correction: super::viscosity::weiler2018::lattice_correction(
+                &kernel,
+                setup.spacing,
+            ),
             rheology: setup.rheology,
             distance: setup.distance,
             outlets: setup.outlets,
@@ -276,6 +341,7 @@ impl World {
             time: setup.start_time_s,
             steps: 0,
             last_dt: 0.0,
+            div_dt: 0.0,
             initial_particles: n,
             outflow_mass: 0.0,
             last: StepReport::default(),
@@ -334,19 +400,24 @@ impl World {
             });
         }
         let dt = self.time_step(target)?;
-        let mut wc_err = 0.0;
-        if !is_dfsph {
-            timed(&mut c.pressure, || wc_err = self.wcsph_pressure(dt));
-        }
+        // Operator splitting: body force, then pressure, then viscosity. The pressure sees the
+        // body force first, so a resting column is carried by pressure alone; had the implicit
+        // viscosity seen v + g dt first, no-slip walls would take part of the weight (about
+        // 10 % in a 0.1 m column at 50 Pa s), an artefact of the split, not physics. A
+        // divergence-free body force (Poiseuille) passes the pressure solve untouched, so
+        // steady shear flows keep the exact balance -L v = G.
         timed(&mut c.rheology, || self.update_rheology(dt));
+        self.apply_body_force(dt);
+        let mut pres = SolveStats::default();
+        timed(&mut c.pressure, || {
+            if is_dfsph {
+                pres = self.pressure_solve(dt);
+            } else {
+                pres.error = self.wcsph_pressure(dt);
+            }
+        });
         let mut vit = 0;
         timed(&mut c.viscosity, || vit = self.viscosity_solve(dt));
-        let mut pres = SolveStats::default();
-        if is_dfsph {
-            timed(&mut c.pressure, || pres = self.pressure_solve(dt));
-        } else {
-            pres.error = wc_err;
-        }
         let r = timed(&mut c.advect, || self.advect(dt));
         c.steps += 1;
         c.viscosity_iterations += vit as u64;
@@ -395,14 +466,28 @@ impl World {
 
     /// Sort fluid by cell, build fluid-fluid and fluid-boundary lists, density by summation.
     fn neighbor_search(&mut self) {
-        self.cells.sort(&self.grid, &self.fluid.x, &mut self.scratch_keys, &mut self.scratch_perm);
+        self.cells.sort(
+            &self.grid,
+            &self.fluid.x,
+            &mut self.scratch_keys,
+            &mut self.scratch_perm,
+        );
         let perm = std::mem::take(&mut self.scratch_perm);
         self.fluid.permute(&perm);
         self.scratch_perm = perm;
         let n = self.fluid.len();
         let mvec = vec![self.mass; n];
         let mut rho_f = vec![0.0; n];
-        self.fluid_pairs.build(&self.grid, &self.kernel, &self.fluid.x, &self.fluid.x, &self.cells, true, &mvec, &mut rho_f);
+        self.fluid_pairs.build(
+            &self.grid,
+            &self.kernel,
+            &self.fluid.x,
+            &self.fluid.x,
+            &self.cells,
+            true,
+            &mvec,
+            &mut rho_f,
+        );
         self.scratch_rho_b.resize(n, 0.0);
         self.boundary_pairs.build(
             &self.grid,
@@ -417,15 +502,28 @@ impl World {
         if matches!(self.method, Method::Dfsph(..)) {
             let w0 = self.mass * self.kernel.w(0.0);
             let rb = &self.scratch_rho_b;
-            self.fluid.rho.par_iter_mut().zip(rho_f.par_iter()).enumerate().for_each(|(i, (r, &f))| *r = w0 + f + rb[i]);
+            self.fluid
+                .rho
+                .par_iter_mut()
+                .zip(rho_f.par_iter())
+                .enumerate()
+                .for_each(|(i, (r, &f))| *r = w0 + f + rb[i]);
         }
-        let inv = 1.0 / self.rest_density;
+        // Normalised by the density of the resting lattice (sum W V = 0.997 at h = 1.3 dx, not
+        // 1), so that a particle in a resting lattice is exactly at rest density and a closed
+        // periodic box is not asked to compress by 0.3 %.
+        let inv = 1.0 / (self.rest_density * self.lattice_density);
         self.scratch_norm_rho.clear();
-        self.scratch_norm_rho.par_extend(self.fluid.rho.par_iter().map(|r| r * inv));
+        self.scratch_norm_rho
+            .par_extend(self.fluid.rho.par_iter().map(|r| r * inv));
     }
 
     fn hood(&self) -> Hood<'_> {
-        Hood { fluid: &self.fluid_pairs, boundary: &self.boundary_pairs, boundary_volume: &self.boundary.volume }
+        Hood {
+            fluid: &self.fluid_pairs,
+            boundary: &self.boundary_pairs,
+            boundary_volume: &self.boundary.volume,
+        }
     }
 
     fn volume(&self) -> Real {
@@ -434,7 +532,17 @@ impl World {
 
     fn compute_factors(&mut self) {
         let vol = self.volume();
-        let mut m = std::mem::replace(&mut self.method, Method::Wcsph(WcsphParams { sound_speed_m_s: 0.0, delta: 0.0, cfl_acoustic: 0.0 }, Wcsph::default()));
+        let mut m = std::mem::replace(
+            &mut self.method,
+            Method::Wcsph(
+                WcsphParams {
+                    sound_speed_m_s: 0.0,
+                    delta: 0.0,
+                    cfl_acoustic: 0.0,
+                },
+                Wcsph::default(),
+            ),
+        );
         if let Method::Dfsph(_, d) = &mut m {
             d.compute_factors(&self.hood(), vol);
         }
@@ -443,14 +551,38 @@ impl World {
 
     fn divergence_solve(&mut self) -> SolveStats {
         let vol = self.volume();
-        let dt = if self.last_dt > 0.0 { self.last_dt } else { return SolveStats::default() };
-        let mut m = std::mem::replace(&mut self.method, Method::Wcsph(WcsphParams { sound_speed_m_s: 0.0, delta: 0.0, cfl_acoustic: 0.0 }, Wcsph::default()));
+        self.div_dt = 0.0;
+        let dt = if self.last_dt > 0.0 {
+            self.div_dt = self.last_dt;
+            self.last_dt
+        } else {
+            return SolveStats::default();
+        };
+        let mut m = std::mem::replace(
+            &mut self.method,
+            Method::Wcsph(
+                WcsphParams {
+                    sound_speed_m_s: 0.0,
+                    delta: 0.0,
+                    cfl_acoustic: 0.0,
+                },
+                Wcsph::default(),
+            ),
+        );
         let mut st = SolveStats::default();
         if let Method::Dfsph(p, d) = &mut m {
             if p.divergence_solver {
                 let mut v = std::mem::take(&mut self.fluid.v);
                 let mut kv = std::mem::take(&mut self.fluid.kappa_v);
-                st = d.divergence_solve(&self.hood(), p, &mut v, &self.scratch_norm_rho, &mut kv, dt, vol);
+                st = d.divergence_solve(
+                    &self.hood(),
+                    p,
+                    &mut v,
+                    &self.scratch_norm_rho,
+                    &mut kv,
+                    dt,
+                    vol,
+                );
                 self.fluid.v = v;
                 self.fluid.kappa_v = kv;
             }
@@ -461,17 +593,45 @@ impl World {
 
     fn pressure_solve(&mut self, dt: Real) -> SolveStats {
         let vol = self.volume();
-        let mut m = std::mem::replace(&mut self.method, Method::Wcsph(WcsphParams { sound_speed_m_s: 0.0, delta: 0.0, cfl_acoustic: 0.0 }, Wcsph::default()));
+        let mut m = std::mem::replace(
+            &mut self.method,
+            Method::Wcsph(
+                WcsphParams {
+                    sound_speed_m_s: 0.0,
+                    delta: 0.0,
+                    cfl_acoustic: 0.0,
+                },
+                Wcsph::default(),
+            ),
+        );
         let mut st = SolveStats::default();
         if let Method::Dfsph(p, d) = &mut m {
             let mut v = std::mem::take(&mut self.fluid.v);
             let mut k = std::mem::take(&mut self.fluid.kappa);
-            st = d.pressure_solve(&self.hood(), p, &mut v, &self.scratch_norm_rho, &mut k, dt, vol);
+            st = d.pressure_solve(
+                &self.hood(),
+                p,
+                &mut v,
+                &self.scratch_norm_rho,
+                &mut k,
+                dt,
+                vol,
+            );
             self.fluid.v = v;
             self.fluid.kappa = k;
+            // Both solvers act as pressure over this step: dv = -dt B^T (kappa + kappa_v dt_v/dt).
             let inv = 1.0 / self.rest_density;
-            let (rho, kap) = (&self.fluid.rho, &self.fluid.kappa);
-            self.fluid.p.par_iter_mut().enumerate().for_each(|(i, p)| *p = kap[i] * rho[i] * rho[i] * inv);
+            let wv = if p.divergence_solver && self.div_dt > 0.0 {
+                self.div_dt / dt
+            } else {
+                0.0
+            };
+            let (rho, kap, kv) = (&self.fluid.rho, &self.fluid.kappa, &self.fluid.kappa_v);
+            self.fluid
+                .p
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(i, p)| *p = (kap[i] + wv * kv[i]) * rho[i] * rho[i] * inv);
         }
         self.method = m;
         st
@@ -480,14 +640,38 @@ impl World {
     /// WCSPH: pressure from the EOS, v += dt a_p, rho += dt drho/dt. Returns the density error.
     fn wcsph_pressure(&mut self, dt: Real) -> Real {
         let (rho0, h, mass) = (self.rest_density, self.kernel.smoothing_length(), self.mass);
-        let mut m = std::mem::replace(&mut self.method, Method::Dfsph(DfsphParams::default(), Dfsph::default()));
+        let mut m = std::mem::replace(
+            &mut self.method,
+            Method::Dfsph(DfsphParams::default(), Dfsph::default()),
+        );
         if let Method::Wcsph(p, w) = &mut m {
             let pp = p.clone();
-            self.fluid.p.par_iter_mut().zip(self.fluid.rho.par_iter()).for_each(|(pr, &r)| *pr = Wcsph::pressure(&pp, r, rho0));
-            w.rates(&self.hood(), p, &self.fluid.rho, &self.fluid.p, &self.fluid.v, mass, rho0, h);
+            self.fluid
+                .p
+                .par_iter_mut()
+                .zip(self.fluid.rho.par_iter())
+                .for_each(|(pr, &r)| *pr = Wcsph::pressure(&pp, r, rho0));
+            w.rates(
+                &self.hood(),
+                p,
+                &self.fluid.rho,
+                &self.fluid.p,
+                &self.fluid.v,
+                mass,
+                rho0,
+                h,
+            );
             let (a, d) = (&w.accel, &w.drho);
-            self.fluid.v.par_iter_mut().zip(a.par_iter()).for_each(|(v, &a)| *v += a * dt);
-            self.fluid.rho.par_iter_mut().zip(d.par_iter()).for_each(|(r, &d)| *r += d * dt);
+            self.fluid
+                .v
+                .par_iter_mut()
+                .zip(a.par_iter())
+                .for_each(|(v, &a)| *v += a * dt);
+            self.fluid
+                .rho
+                .par_iter_mut()
+                .zip(d.par_iter())
+                .for_each(|(r, &d)| *r += d * dt);
         }
         self.method = m;
         let n = self.fluid.len();
@@ -500,9 +684,14 @@ impl World {
         let (vmax, _) = self.max_speed();
         let g = self.gravity.norm();
         let v_eff = vmax + g * self.last_dt.max(self.params.min_dt_s);
-        let mut dt = if v_eff > 0.0 { self.params.cfl * self.spacing / v_eff } else { self.params.max_dt_s };
+        let mut dt = if v_eff > 0.0 {
+            self.params.cfl * self.spacing / v_eff
+        } else {
+            self.params.max_dt_s
+        };
         if let Method::Wcsph(p, _) = &self.method {
-            dt = dt.min(p.cfl_acoustic * self.kernel.smoothing_length() / (p.sound_speed_m_s + vmax));
+            dt = dt
+                .min(p.cfl_acoustic * self.kernel.smoothing_length() / (p.sound_speed_m_s + vmax));
         }
         dt = dt.min(self.params.max_dt_s);
         if dt < self.params.min_dt_s {
@@ -544,33 +733,42 @@ impl World {
         // wall distance
         if let Some(df) = &self.distance {
             let t = self.time;
-            self.fluid.wall_distance.par_iter_mut().zip(x.par_iter()).for_each(|(d, &x)| *d = df.distance(x, t));
+            self.fluid
+                .wall_distance
+                .par_iter_mut()
+                .zip(x.par_iter())
+                .for_each(|(d, &x)| *d = df.distance(x, t));
         }
         // velocity gradient grad v_i = sum_j V_j (v_j - v_i) (x) gradW_ij + walls (v_b = 0)
         let mut d_tensor = vec![Sym3::default(); n];
-        PairList::gather2(&mut d_tensor, &self.fluid_pairs, &self.boundary_pairs, |i, nf, nb| {
-            let vi = v[i];
-            let mut g = [[0.0; 3]; 3];
-            for k in 0..nf.len() {
-                let j = nf.j[k] as usize;
-                let dv = v[j] - vi;
-                let gw = nf.x[k] * (nf.gf[k] * mass / rho[j]);
-                for a in 0..3 {
-                    for b in 0..3 {
-                        g[a][b] += dv[a] * gw[b];
+        PairList::gather2(
+            &mut d_tensor,
+            &self.fluid_pairs,
+            &self.boundary_pairs,
+            |i, nf, nb| {
+                let vi = v[i];
+                let mut g = [[0.0; 3]; 3];
+                for k in 0..nf.len() {
+                    let j = nf.j[k] as usize;
+                    let dv = v[j] - vi;
+                    let gw = nf.x[k] * (nf.gf[k] * mass / rho[j]);
+                    for a in 0..3 {
+                        for b in 0..3 {
+                            g[a][b] += dv[a] * gw[b];
+                        }
                     }
                 }
-            }
-            for k in 0..nb.len() {
-                let gw = nb.x[k] * (nb.gf[k] * vol_b[nb.j[k] as usize]);
-                for a in 0..3 {
-                    for b in 0..3 {
-                        g[a][b] -= vi[a] * gw[b];
+                for k in 0..nb.len() {
+                    let gw = nb.x[k] * (nb.gf[k] * vol_b[nb.j[k] as usize]);
+                    for a in 0..3 {
+                        for b in 0..3 {
+                            g[a][b] -= vi[a] * gw[b];
+                        }
                     }
                 }
-            }
-            Sym3::sym_of(&g)
-        });
+                Sym3::sym_of(&g)
+            },
+        );
         let rh = self.rheology.as_ref();
         let (time, rho0) = (self.time, self.rest_density);
         let f = &mut self.fluid;
@@ -595,10 +793,14 @@ impl World {
             });
     }
 
-    /// v* = v + dt g, then the implicit viscosity solve. Returns CG iterations.
-    fn viscosity_solve(&mut self, dt: Real) -> usize {
+    /// v += dt g.
+    fn apply_body_force(&mut self, dt: Real) {
         let g = self.gravity;
         self.fluid.v.par_iter_mut().for_each(|v| *v += g * dt);
+    }
+
+    /// The implicit viscosity solve. Returns CG iterations.
+    fn viscosity_solve(&mut self, dt: Real) -> usize {
         let sys = ViscousSystem {
             fluid: &self.fluid_pairs,
             boundary: &self.boundary_pairs,
@@ -608,11 +810,17 @@ impl World {
             viscosity: &self.fluid.mu,
             smoothing_length: self.kernel.smoothing_length(),
             dt,
+            correction: self.viscosity_correction,
         };
         if self.fluid.mu.iter().all(|&m| m == 0.0) {
             return 0;
         }
-        let (it, _res) = self.viscosity.solve(&sys, &self.params.viscosity, &mut self.fluid.v, &mut self.fluid.visc_dv);
+        let (it, _res) = self.viscosity.solve(
+            &sys,
+            &self.params.viscosity,
+            &mut self.fluid.v,
+            &mut self.fluid.visc_dv,
+        );
         it
     }
 
@@ -620,14 +828,22 @@ impl World {
     fn advect(&mut self, dt: Real) -> Result<(), SphError> {
         let grid = &self.grid;
         let f = &mut self.fluid;
-        f.x.par_iter_mut().zip(f.v.par_iter()).zip(f.path.par_iter_mut()).for_each(|((x, &v), s)| {
-            *x = grid.wrap(*x + v * dt);
-            *s += v.norm() * dt;
-        });
+        f.x.par_iter_mut()
+            .zip(f.v.par_iter())
+            .zip(f.path.par_iter_mut())
+            .for_each(|((x, &v), s)| {
+                *x = grid.wrap(*x + v * dt);
+                *s += v.norm() * dt;
+            });
         self.time += dt;
         self.steps += 1;
         if !self.outlets.is_empty() {
-            let keep: Vec<bool> = self.fluid.x.par_iter().map(|&x| !self.outlets.iter().any(|o| o.contains(x))).collect();
+            let keep: Vec<bool> = self
+                .fluid
+                .x
+                .par_iter()
+                .map(|&x| !self.outlets.iter().any(|o| o.contains(x)))
+                .collect();
             let removed = keep.iter().filter(|k| !**k).count();
             if removed > 0 {
                 self.outflow_mass += removed as Real * self.mass;
@@ -641,24 +857,42 @@ impl World {
         let f = &self.fluid;
         let (lo, hi) = (self.domain_min, self.domain_max);
         let per = self.grid.periodic;
-        let bad = f
-            .x
-            .par_iter()
-            .zip(f.v.par_iter())
-            .enumerate()
-            .find_first(|(_, (x, v))| !x.is_finite() || !v.is_finite() || (0..3).any(|a| !per[a] && (x[a] < lo[a] || x[a] > hi[a])));
+        let bad =
+            f.x.par_iter()
+                .zip(f.v.par_iter())
+                .enumerate()
+                .find_first(|(_, (x, v))| {
+                    !x.is_finite()
+                        || !v.is_finite()
+                        || (0..3).any(|a| !per[a] && (x[a] < lo[a] || x[a] > hi[a]))
+                });
         if let Some((i, (x, v))) = bad {
             let id = f.id[i];
             return Err(if !v.is_finite() {
-                SphError::Diverged { time: self.time, particle: id, quantity: "velocity".into(), value: v.norm() }
+                SphError::Diverged {
+                    time: self.time,
+                    particle: id,
+                    quantity: "velocity".into(),
+                    value: v.norm(),
+                }
             } else if !x.is_finite() {
-                SphError::Diverged { time: self.time, particle: id, quantity: "position".into(), value: x.norm() }
+                SphError::Diverged {
+                    time: self.time,
+                    particle: id,
+                    quantity: "position".into(),
+                    value: x.norm(),
+                }
             } else {
                 let a = (0..3).find(|&a| x[a] < lo[a] || x[a] > hi[a]).unwrap_or(0);
                 SphError::Diverged {
                     time: self.time,
                     particle: id,
-                    quantity: format!("position {} (left the domain [{}, {}])", ["x", "y", "z"][a], lo[a], hi[a]),
+                    quantity: format!(
+                        "position {} (left the domain [{}, {}])",
+                        ["x", "y", "z"][a],
+                        lo[a],
+                        hi[a]
+                    ),
                     value: x[a],
                 }
             });
@@ -668,7 +902,53 @@ impl World {
 
     fn diverged(&self, i: usize, quantity: &str, value: Real) -> SphError {
         let particle = self.fluid.id.get(i).copied().unwrap_or(0);
-        SphError::Diverged { time: self.time, particle, quantity: quantity.into(), value }
+        SphError::Diverged {
+            time: self.time,
+            particle,
+            quantity: quantity.into(),
+            value,
+        }
+    }
+
+    /// Pressure force (N) that the fluid exerted on the boundary particles selected by
+    /// `select(position, solid index)` in the last step: the reaction of the wall term of the
+    /// pressure acceleration (mirror weight 2 of the DFSPH solvers, kappa of both solvers), or
+    /// of the WCSPH boundary pressure term. Divided by the wall area it is the wall pressure.
+    pub fn pressure_force_on(&self, select: &dyn Fn(Vec3, u32) -> bool) -> Vec3 {
+        let f = &self.fluid;
+        let bv = &self.boundary.volume;
+        let (bx, bs) = (&self.boundary.x, &self.boundary.solid);
+        let m = self.mass;
+        let mut total = Vec3::ZERO;
+        for (ci, ch) in self.boundary_pairs.chunks.iter().enumerate() {
+            for l in 0..ch.offsets.len() - 1 {
+                let i = ci * super::reduce::CHUNK + l;
+                // kappa such that the wall acceleration is -w kappa sum_b V_b gradW_ib
+                let (w, k) = match &self.method {
+                    Method::Dfsph(p, _) => {
+                        let wv = if p.divergence_solver && self.div_dt > 0.0 && self.last_dt > 0.0 {
+                            self.div_dt / self.last_dt
+                        } else {
+                            0.0
+                        };
+                        (
+                            super::pressure::dfsph::WALL_MIRROR,
+                            f.kappa[i] + wv * f.kappa_v[i],
+                        )
+                    }
+                    Method::Wcsph(..) => (1.0, self.rest_density * f.p[i] / (f.rho[i] * f.rho[i])),
+                };
+                let nb = ch.nbrs(l);
+                for q in 0..nb.len() {
+                    let b = nb.j[q] as usize;
+                    if select(bx[b], bs[b]) {
+                        // force on fluid: -m w k V_b gradW_ib; on the wall: the opposite
+                        total += nb.x[q] * (m * w * k * bv[b] * nb.gf[q]);
+                    }
+                }
+            }
+        }
+        total
     }
 
     /// The current sample (probes, energy, outflow).
@@ -681,8 +961,14 @@ impl World {
             .probes
             .iter()
             .map(|p| match &p.kind {
-                ProbeKind::CountPast(hs) => reduce::sum(n, |i| if hs.contains(f.x[i]) { 1.0 } else { 0.0 }),
-                ProbeKind::Front { origin, direction, within } => {
+                ProbeKind::CountPast(hs) => {
+                    reduce::sum(n, |i| if hs.contains(f.x[i]) { 1.0 } else { 0.0 })
+                }
+                ProbeKind::Front {
+                    origin,
+                    direction,
+                    within,
+                } => {
                     let d = direction.normalized();
                     let (v, _) = reduce::max_with_index(n, |i| {
                         let x = f.x[i];
@@ -768,4 +1054,3 @@ impl World {
         None
     }
 }
-

@@ -38,7 +38,16 @@ const SURFACE_DENSITY: Real = 0.95;
 /// walls carry the full hydrostatic load with no penetration; the same weight in B and B^T
 /// keeps the system symmetric. (SPlisHSPlasH's Akinci 2012 coupling uses 1 with single-layer
 /// volumes; with volume-filling dummy particles 1 lets the bottom layer sink into the wall.)
-const WALL_MIRROR: Real = 2.0;
+pub const WALL_MIRROR: Real = 2.0;
+
+/// Tikhonov regularisation of the pressure systems: (dt^2 B B^T + eps diag) kappa = residual.
+/// B B^T has near-null high-frequency modes (checkerboards a uniform-density lattice cannot
+/// see); where every particle is active (a closed, periodic channel) CG otherwise pumps those
+/// modes and the solve injects spurious momentum at corrugated walls. eps acts like a slight
+/// compressibility: a resting column keeps a compression of about eps x (its density error
+/// tolerance scale), 0.06 % at eps = 0.01. Penalising only the change from the warm start
+/// was tried and lets the modes drift again. Assumption of calib.
+const REGULARISATION: Real = 0.01;
 
 /// Rounds of active-set update (a particle compressed by the correction joins the set).
 const ACTIVE_ROUNDS: usize = 3;
@@ -140,7 +149,15 @@ impl Dfsph {
     }
 
     /// Residual of the current velocity: rho*_i - 1 (density) or dt (B v)_i (divergence).
-    fn residual(&mut self, kind: Kind, hood: &Hood<'_>, v: &[Vec3], density: &[Real], dt: Real, volume: Real) {
+    fn residual(
+        &mut self,
+        kind: Kind,
+        hood: &Hood<'_>,
+        v: &[Vec3],
+        density: &[Real],
+        dt: Real,
+        volume: Real,
+    ) {
         let n = v.len();
         self.rate.resize(n, 0.0);
         self.res.resize(n, 0.0);
@@ -188,7 +205,13 @@ impl Dfsph {
             Kind::Density => params.density_tolerance,
             Kind::Divergence => params.divergence_tolerance,
         };
-        for b in [&mut self.r, &mut self.z, &mut self.p, &mut self.ap, &mut self.dk] {
+        for b in [
+            &mut self.r,
+            &mut self.z,
+            &mut self.p,
+            &mut self.ap,
+            &mut self.dk,
+        ] {
             b.resize(n, 0.0);
         }
         self.u.resize(n, Vec3::ZERO);
@@ -202,16 +225,22 @@ impl Dfsph {
             self.active.par_iter_mut().enumerate().for_each(|(i, a)| {
                 *a = f[i] > 0.0
                     && match kind {
+                        // A compressed particle, or any interior one (so the bulk may also
+                        // carry tension); never a free-surface particle that is not compressed.
                         Kind::Density => res[i] > 0.0 || density[i] >= SURFACE_DENSITY,
                         Kind::Divergence => density[i] >= SURFACE_DENSITY,
                     }
             });
         }
-        // Warm start: last step's kappa on the active set.
+        // Warm start: last step's kappa on the active set (density solver). The divergence
+        // solver starts from zero: its warm-started kappa_v drifts along the near-null modes
+        // of B B^T (a uniform offset does nothing in the bulk), and that drift then shows as a
+        // spurious pressure and shifts load off the density solver.
         {
             let act = &self.active;
+            let warm = kind == Kind::Density;
             kappa.par_iter_mut().enumerate().for_each(|(i, k)| {
-                if !act[i] {
+                if !act[i] || !warm {
                     *k = 0.0
                 }
             });
@@ -222,9 +251,17 @@ impl Dfsph {
             // r = res - dt^2 B B^T kappa  (restricted to active)
             Self::grad(hood, kappa, volume, &mut self.u);
             Self::div(hood, &self.u, volume, &mut self.ap);
+            let eps = REGULARISATION;
             {
-                let (res, ap, act) = (&self.res, &self.ap, &self.active);
-                self.r.par_iter_mut().enumerate().for_each(|(i, r)| *r = if act[i] { res[i] - dt2 * ap[i] } else { 0.0 });
+                let (res, ap, act, f) = (&self.res, &self.ap, &self.active, &self.factor);
+                let k0: &[Real] = kappa;
+                self.r.par_iter_mut().enumerate().for_each(|(i, r)| {
+                    *r = if act[i] {
+                        res[i] - dt2 * (ap[i] + eps * k0[i] / f[i])
+                    } else {
+                        0.0
+                    }
+                });
             }
             let inv_n = 1.0 / n as Real;
             let mean_abs = |r: &[Real]| reduce::sum(r.len(), |i| r[i].abs()) * inv_n;
@@ -232,7 +269,13 @@ impl Dfsph {
             if cur > tol || iterations < params.min_iterations {
                 let (f, act) = (&self.factor, &self.active);
                 let precond = |r: &[Real], z: &mut [Real]| {
-                    z.par_iter_mut().enumerate().for_each(|(i, z)| *z = if act[i] { r[i] * f[i] / dt2 } else { 0.0 });
+                    z.par_iter_mut().enumerate().for_each(|(i, z)| {
+                        *z = if act[i] {
+                            r[i] * f[i] / ((1.0 + eps) * dt2)
+                        } else {
+                            0.0
+                        }
+                    });
                 };
                 precond(&self.r, &mut self.z);
                 self.p.copy_from_slice(&self.z);
@@ -242,16 +285,28 @@ impl Dfsph {
                     Self::grad(hood, &self.p, volume, &mut self.u);
                     Self::div(hood, &self.u, volume, &mut self.ap);
                     {
-                        let act = &self.active;
-                        self.ap.par_iter_mut().enumerate().for_each(|(i, a)| *a = if act[i] { *a * dt2 } else { 0.0 });
+                        let (act, p) = (&self.active, &self.p);
+                        self.ap.par_iter_mut().enumerate().for_each(|(i, a)| {
+                            *a = if act[i] {
+                                dt2 * (*a + eps * p[i] / f[i])
+                            } else {
+                                0.0
+                            }
+                        });
                     }
                     let pap = reduce::sum(n, |i| self.p[i] * self.ap[i]);
                     if !(pap > 0.0) {
                         break;
                     }
                     let alpha = rz / pap;
-                    kappa.par_iter_mut().zip(self.p.par_iter()).for_each(|(k, &p)| *k += alpha * p);
-                    self.r.par_iter_mut().zip(self.ap.par_iter()).for_each(|(r, &a)| *r -= alpha * a);
+                    kappa
+                        .par_iter_mut()
+                        .zip(self.p.par_iter())
+                        .for_each(|(k, &p)| *k += alpha * p);
+                    self.r
+                        .par_iter_mut()
+                        .zip(self.ap.par_iter())
+                        .for_each(|(r, &a)| *r -= alpha * a);
                     cur = mean_abs(&self.r);
                     if cur <= tol && iterations >= params.min_iterations {
                         break;
@@ -260,14 +315,19 @@ impl Dfsph {
                     let rz_new = reduce::sum(n, |i| self.r[i] * self.z[i]);
                     let beta = rz_new / rz;
                     rz = rz_new;
-                    self.p.par_iter_mut().zip(self.z.par_iter()).for_each(|(p, &z)| *p = z + beta * *p);
+                    self.p
+                        .par_iter_mut()
+                        .zip(self.z.par_iter())
+                        .for_each(|(p, &z)| *p = z + beta * *p);
                 }
             }
             // Apply the correction and re-evaluate everywhere.
             Self::grad(hood, kappa, volume, &mut self.dv);
             let mut vc: Vec<Vec3> = Vec::new();
             std::mem::swap(&mut vc, &mut self.u);
-            vc.par_iter_mut().zip(v.par_iter().zip(self.dv.par_iter())).for_each(|(o, (&vi, &d))| *o = vi - d * dt);
+            vc.par_iter_mut()
+                .zip(v.par_iter().zip(self.dv.par_iter()))
+                .for_each(|(o, (&vi, &d))| *o = vi - d * dt);
             self.residual(kind, hood, &vc, density, dt, volume);
             err = self.error(kind, density);
             // Inactive particles compressed beyond the tolerance join the active set.
@@ -277,7 +337,10 @@ impl Dfsph {
                 .par_iter_mut()
                 .enumerate()
                 .map(|(i, a)| {
-                    let join = !*a && f[i] > 0.0 && res[i] > tol && (kind == Kind::Density || density[i] >= SURFACE_DENSITY);
+                    let join = !*a
+                        && f[i] > 0.0
+                        && res[i] > tol
+                        && (kind == Kind::Density || density[i] >= SURFACE_DENSITY);
                     if join {
                         *a = true;
                     }
@@ -292,7 +355,10 @@ impl Dfsph {
             // Residual for the next round is still that of the uncorrected v.
             self.residual(kind, hood, v, density, dt, volume);
         }
-        SolveStats { iterations, error: err }
+        SolveStats {
+            iterations,
+            error: err,
+        }
     }
 
     /// Constant-density solver ([BK17] Alg. 2): corrects `v` so that the density predicted at
@@ -324,7 +390,16 @@ impl Dfsph {
         dt: Real,
         volume: Real,
     ) -> SolveStats {
-        self.solve(Kind::Divergence, hood, params, v, density, kappa_v, dt, volume)
+        self.solve(
+            Kind::Divergence,
+            hood,
+            params,
+            v,
+            density,
+            kappa_v,
+            dt,
+            volume,
+        )
     }
 }
 
@@ -335,7 +410,9 @@ mod tests {
     use crate::sph::neighbors::{CellIndex, Grid};
 
     fn lcg(s: &mut u64) -> Real {
-        *s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((*s >> 11) as Real) / ((1u64 << 53) as Real) - 0.5
     }
 
@@ -349,24 +426,60 @@ mod tests {
         for i in 0..10 {
             for j in 0..8 {
                 for l in 0..9 {
-                    x.push(Vec3::new((i as Real + 0.5 + 0.2 * lcg(&mut s)) * dx, (j as Real + 0.5) * dx, (l as Real + 0.5) * dx));
+                    x.push(Vec3::new(
+                        (i as Real + 0.5 + 0.2 * lcg(&mut s)) * dx,
+                        (j as Real + 0.5) * dx,
+                        (l as Real + 0.5) * dx,
+                    ));
                 }
             }
         }
         for periodic in [[false; 3], [true, true, true]] {
-            let grid = Grid::new(Vec3::ZERO, Vec3::new(0.1, 0.08, 0.09), k.support_radius(), periodic).unwrap();
+            let grid = Grid::new(
+                Vec3::ZERO,
+                Vec3::new(0.1, 0.08, 0.09),
+                k.support_radius(),
+                periodic,
+            )
+            .unwrap();
             let mut cells = CellIndex::default();
             let (mut keys, mut perm) = (vec![], vec![]);
             cells.sort(&grid, &x, &mut keys, &mut perm);
             let xs: Vec<Vec3> = perm.iter().map(|&p| x[p as usize]).collect();
             let mut fl = PairList::default();
             let mut d = vec![0.0; xs.len()];
-            fl.build(&grid, &k, &xs, &xs, &cells, true, &vec![1.0; xs.len()], &mut d);
+            fl.build(
+                &grid,
+                &k,
+                &xs,
+                &xs,
+                &cells,
+                true,
+                &vec![1.0; xs.len()],
+                &mut d,
+            );
             let mut bl = PairList::default();
             let mut d2 = vec![0.0; xs.len()];
-            bl.build(&grid, &k, &xs, &[], &CellIndex { cell_start: vec![0; grid.num_cells() + 1] }, false, &[], &mut d2);
-            let hood = Hood { fluid: &fl, boundary: &bl, boundary_volume: &[] };
-            let u: Vec<Vec3> = (0..xs.len()).map(|_| Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s))).collect();
+            bl.build(
+                &grid,
+                &k,
+                &xs,
+                &[],
+                &CellIndex {
+                    cell_start: vec![0; grid.num_cells() + 1],
+                },
+                false,
+                &[],
+                &mut d2,
+            );
+            let hood = Hood {
+                fluid: &fl,
+                boundary: &bl,
+                boundary_volume: &[],
+            };
+            let u: Vec<Vec3> = (0..xs.len())
+                .map(|_| Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)))
+                .collect();
             let kk: Vec<Real> = (0..xs.len()).map(|_| lcg(&mut s)).collect();
             let mut bu = vec![0.0; xs.len()];
             let mut btk = vec![Vec3::ZERO; xs.len()];
@@ -375,7 +488,10 @@ mod tests {
             Dfsph::grad(&hood, &kk, v, &mut btk);
             let a: Real = bu.iter().zip(&kk).map(|(a, b)| a * b).sum();
             let b: Real = u.iter().zip(&btk).map(|(a, b)| a.dot(*b)).sum();
-            assert!((a - b).abs() < 1e-9 * a.abs().max(b.abs()), "{a} vs {b} ({periodic:?})");
+            assert!(
+                (a - b).abs() < 1e-9 * a.abs().max(b.abs()),
+                "{a} vs {b} ({periodic:?})"
+            );
         }
     }
 }

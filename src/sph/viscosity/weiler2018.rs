@@ -11,7 +11,7 @@
 //! With grad W_ij = gf_ij x_ij (gf < 0) each pair contributes k_ij x_ij (x_ij . v_ij),
 //! k_ij = -dt 10 mu_ij m_i m_j gf_ij / (rho_i rho_j (|x_ij|^2 + 0.01 h^2)) >= 0, so the matrix
 //! is m I plus a sum of positive semi-definite pair blocks. Walls (static boundary particles,
-//! [Akinci2012] volumes) add k_ib x_ib (x_ib . v_i) with mu_b = boundary_factor * mu_i.
+//! [Akinci2012] volumes) add 2 k_ib x_ib (x_ib . v_i), mu_b = boundary_factor * mu_i (mirror velocity, below).
 //! The initial guess is warm-started with last step's correction v - v* [Weiler2018, Sec. 4.3].
 
 use crate::sph::neighbors::PairList;
@@ -19,6 +19,12 @@ use crate::sph::reduce::{self, CHUNK};
 use crate::sph::setup::ViscosityParams;
 use crate::sph::{Real, Sym3, Vec3};
 use rayon::prelude::*;
+
+/// Wall velocity seen by the viscous term: a static dummy particle stands for the mirror image
+/// of the fluid particle, v_b = -v_i [Adami2012, Eq. 22 with v_w = 0], so v_i - v_b = 2 v_i
+/// and the no-slip plane lies on the wall surface (with v_b = 0 it would lie on the first
+/// dummy layer, half a spacing inside the wall).
+const WALL_MIRROR: Real = 2.0;
 
 /// Scratch of the solver; reused across steps.
 #[derive(Default)]
@@ -33,6 +39,60 @@ pub struct Weiler2018 {
     ap: Vec<Vec3>,
 }
 
+/// Calibration of the discrete Laplacian. On particles of spacing `dx` the sum
+/// 2(d+2) sum_j V (v_ij.x_ij)/(|x_ij|^2 + 0.01 h^2) grad W_ij gives, for the shear field
+/// v = (z^2, 0, 0) whose Laplacian is (2, 0, 0), about 1.87 at h = 1.3 dx and 1.58 at h = dx
+/// (the kernel's second moment on a coarse particle set), so the fluid would be 7-27 % less
+/// viscous than asked. The operator is multiplied by 2 / (that sum), computed once per run on
+/// the arrangement of a sheared flow: layers of spacing dx, the particle's own layer a square
+/// lattice, every other layer averaged over all in-plane offsets (layers slide past each other
+/// in shear; on a frozen cubic lattice the sum would be 1.79). Not in [Weiler2018]: an
+/// assumption of calib, checked by the Poiseuille tests.
+pub fn lattice_correction(kernel: &crate::sph::kernel::CubicSpline, dx: Real) -> Real {
+    const OFFSETS: usize = 16;
+    let h = kernel.smoothing_length();
+    let n = (kernel.support_radius() / dx).ceil() as i64 + 1;
+    let term = |xj: Vec3| {
+        let r2 = xj.norm2();
+        if r2 == 0.0 || r2 >= kernel.support_radius2() {
+            return 0.0;
+        }
+        let xij = -xj;
+        let vij = Vec3::new(-xj[2] * xj[2], 0.0, 0.0);
+        let gw = xij * kernel.grad_factor(r2.sqrt());
+        10.0 * dx.powi(3) * vij.dot(xij) / (r2 + 0.01 * h * h) * gw[0]
+    };
+    let mut lx = 0.0;
+    for k in -n..=n {
+        let offs: Vec<(Real, Real)> = if k == 0 {
+            vec![(0.0, 0.0)]
+        } else {
+            (0..OFFSETS * OFFSETS)
+                .map(|m| {
+                    (
+                        (m % OFFSETS) as Real / OFFSETS as Real,
+                        (m / OFFSETS) as Real / OFFSETS as Real,
+                    )
+                })
+                .collect()
+        };
+        let mut layer = 0.0;
+        for &(ox, oy) in &offs {
+            for i in -n..=n {
+                for j in -n..=n {
+                    layer += term(Vec3::new(
+                        (i as Real + ox) * dx,
+                        (j as Real + oy) * dx,
+                        k as Real * dx,
+                    ));
+                }
+            }
+        }
+        lx += layer / offs.len() as Real;
+    }
+    2.0 / lx
+}
+
 /// Inputs of one solve.
 pub struct ViscousSystem<'a> {
     pub fluid: &'a PairList,
@@ -43,6 +103,8 @@ pub struct ViscousSystem<'a> {
     pub viscosity: &'a [Real],
     pub smoothing_length: Real,
     pub dt: Real,
+    /// Multiplier of the operator from [`lattice_correction`] (1 = plain [Weiler2018]).
+    pub correction: Real,
 }
 
 #[inline(always)]
@@ -54,18 +116,30 @@ impl Weiler2018 {
     /// Solves for the new velocity. `v` holds v* on entry and the solution on exit; `dv` holds
     /// last step's correction (warm start) on entry and this step's on exit. Returns
     /// (iterations, relative residual).
-    pub fn solve(&mut self, sys: &ViscousSystem<'_>, params: &ViscosityParams, v: &mut [Vec3], dv: &mut [Vec3]) -> (usize, Real) {
+    pub fn solve(
+        &mut self,
+        sys: &ViscousSystem<'_>,
+        params: &ViscosityParams,
+        v: &mut [Vec3],
+        dv: &mut [Vec3],
+    ) -> (usize, Real) {
         let n = v.len();
         if n == 0 {
             return (0, 0.0);
         }
         let m = sys.mass;
         let eps = 0.01 * sys.smoothing_length * sys.smoothing_length;
-        let c = 10.0 * sys.dt; // 2(d+2) dt
+        let c = 10.0 * sys.dt * sys.correction; // 2(d+2) dt, lattice-corrected
         let nchunks = n.div_ceil(CHUNK);
         self.kf.resize_with(nchunks, Vec::new);
         self.kb.resize_with(nchunks, Vec::new);
-        for buf in [&mut self.rhs, &mut self.r, &mut self.z, &mut self.p, &mut self.ap] {
+        for buf in [
+            &mut self.rhs,
+            &mut self.r,
+            &mut self.z,
+            &mut self.p,
+            &mut self.ap,
+        ] {
             buf.resize(n, Vec3::ZERO);
         }
         self.precond.resize(n, Sym3::default());
@@ -90,7 +164,8 @@ impl Weiler2018 {
                     for k in 0..nf.len() {
                         let j = nf.j[k] as usize;
                         let x = nf.x[k];
-                        let kij = -c * 0.5 * (mu[i] + mu[j]) * m * m * nf.gf[k] / (rho[i] * rho[j] * (x.norm2() + eps));
+                        let kij = -c * 0.5 * (mu[i] + mu[j]) * m * m * nf.gf[k]
+                            / (rho[i] * rho[j] * (x.norm2() + eps));
                         kf.push(kij);
                         add_outer(&mut d, x, kij);
                     }
@@ -98,16 +173,25 @@ impl Weiler2018 {
                     for k in 0..nb.len() {
                         let b = nb.j[k] as usize;
                         let x = nb.x[k];
-                        let kib = -c * bf * mu[i] * m * sys.boundary_volume[b] * nb.gf[k] / (rho[i] * (x.norm2() + eps));
+                        let kib =
+                            -c * WALL_MIRROR * bf * mu[i] * m * sys.boundary_volume[b] * nb.gf[k]
+                                / (rho[i] * (x.norm2() + eps));
                         kb.push(kib);
                         add_outer(&mut d, x, kib);
                     }
-                    *pslot = d.inverse().unwrap_or(Sym3([1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]));
+                    *pslot =
+                        d.inverse()
+                            .unwrap_or(Sym3([1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]));
                 }
             });
         // rhs = m v* (static walls add nothing); x0 = v* + dv_prev
-        self.rhs.par_iter_mut().zip(v.par_iter()).for_each(|(b, &vs)| *b = vs * m);
-        v.par_iter_mut().zip(dv.par_iter()).for_each(|(x, &d)| *x += d);
+        self.rhs
+            .par_iter_mut()
+            .zip(v.par_iter())
+            .for_each(|(b, &vs)| *b = vs * m);
+        v.par_iter_mut()
+            .zip(dv.par_iter())
+            .for_each(|(x, &d)| *x += d);
         let bnorm = dot3(&self.rhs, &self.rhs).sqrt();
         if !(bnorm > 0.0) {
             v.par_iter_mut().for_each(|x| *x = Vec3::ZERO);
@@ -116,11 +200,17 @@ impl Weiler2018 {
         }
         self.apply(sys, v, m);
         // r = b - A x
-        self.r.par_iter_mut().zip(self.rhs.par_iter().zip(self.ap.par_iter())).for_each(|(r, (&b, &a))| *r = b - a);
+        self.r
+            .par_iter_mut()
+            .zip(self.rhs.par_iter().zip(self.ap.par_iter()))
+            .for_each(|(r, (&b, &a))| *r = b - a);
         let mut res = dot3(&self.r, &self.r).sqrt() / bnorm;
         let mut it = 0;
         if res > params.tolerance {
-            self.z.par_iter_mut().zip(self.precond.par_iter().zip(self.r.par_iter())).for_each(|(z, (p, &r))| *z = p.mul_vec(r));
+            self.z
+                .par_iter_mut()
+                .zip(self.precond.par_iter().zip(self.r.par_iter()))
+                .for_each(|(z, (p, &r))| *z = p.mul_vec(r));
             self.p.copy_from_slice(&self.z);
             let mut rz = dot3(&self.r, &self.z);
             while it < params.max_iterations {
@@ -133,22 +223,35 @@ impl Weiler2018 {
                     break;
                 }
                 let alpha = rz / pap;
-                v.par_iter_mut().zip(self.p.par_iter()).for_each(|(x, &p)| *x += p * alpha);
-                self.r.par_iter_mut().zip(self.ap.par_iter()).for_each(|(r, &a)| *r -= a * alpha);
+                v.par_iter_mut()
+                    .zip(self.p.par_iter())
+                    .for_each(|(x, &p)| *x += p * alpha);
+                self.r
+                    .par_iter_mut()
+                    .zip(self.ap.par_iter())
+                    .for_each(|(r, &a)| *r -= a * alpha);
                 res = dot3(&self.r, &self.r).sqrt() / bnorm;
                 if res <= params.tolerance {
                     break;
                 }
-                self.z.par_iter_mut().zip(self.precond.par_iter().zip(self.r.par_iter())).for_each(|(z, (p, &r))| *z = p.mul_vec(r));
+                self.z
+                    .par_iter_mut()
+                    .zip(self.precond.par_iter().zip(self.r.par_iter()))
+                    .for_each(|(z, (p, &r))| *z = p.mul_vec(r));
                 let rz_new = dot3(&self.r, &self.z);
                 let beta = rz_new / rz;
                 rz = rz_new;
-                self.p.par_iter_mut().zip(self.z.par_iter()).for_each(|(p, &z)| *p = z + *p * beta);
+                self.p
+                    .par_iter_mut()
+                    .zip(self.z.par_iter())
+                    .for_each(|(p, &z)| *p = z + *p * beta);
             }
         }
         // dv = v - v*  (v* = rhs / m)
         let inv_m = 1.0 / m;
-        dv.par_iter_mut().zip(v.par_iter().zip(self.rhs.par_iter())).for_each(|(d, (&x, &b))| *d = x - b * inv_m);
+        dv.par_iter_mut()
+            .zip(v.par_iter().zip(self.rhs.par_iter()))
+            .for_each(|(d, (&x, &b))| *d = x - b * inv_m);
         (it, res)
     }
 
@@ -156,29 +259,48 @@ impl Weiler2018 {
     fn apply(&mut self, sys: &ViscousSystem<'_>, x: &[Vec3], m: Real) {
         let kf = &self.kf;
         let kb = &self.kb;
-        self.ap.par_chunks_mut(CHUNK).enumerate().for_each(|(ci, out)| {
-            let fc = &sys.fluid.chunks[ci];
-            let bc = &sys.boundary.chunks[ci];
-            let (kfc, kbc) = (&kf[ci], &kb[ci]);
-            let base = ci * CHUNK;
-            for (l, o) in out.iter_mut().enumerate() {
-                let i = base + l;
-                let xi = x[i];
-                let mut acc = xi * m;
-                let (lo, hi) = (fc.offsets[l] as usize, fc.offsets[l + 1] as usize);
-                for k in lo..hi {
-                    let r = fc.x[k];
-                    let vij = xi - x[fc.j[k] as usize];
-                    acc += r * (kfc[k] * r.dot(vij));
+        self.ap
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .for_each(|(ci, out)| {
+                let fc = &sys.fluid.chunks[ci];
+                let bc = &sys.boundary.chunks[ci];
+                let (kfc, kbc) = (&kf[ci], &kb[ci]);
+                let base = ci * CHUNK;
+                for (l, o) in out.iter_mut().enumerate() {
+                    let i = base + l;
+                    let xi = x[i];
+                    let mut acc = xi * m;
+                    let (lo, hi) = (fc.offsets[l] as usize, fc.offsets[l + 1] as usize);
+                    for k in lo..hi {
+                        let r = fc.x[k];
+                        let vij = xi - x[fc.j[k] as usize];
+                        acc += r * (kfc[k] * r.dot(vij));
+                    }
+                    let (lo, hi) = (bc.offsets[l] as usize, bc.offsets[l + 1] as usize);
+                    for k in lo..hi {
+                        let r = bc.x[k];
+                        acc += r * (kbc[k] * r.dot(xi));
+                    }
+                    *o = acc;
                 }
-                let (lo, hi) = (bc.offsets[l] as usize, bc.offsets[l + 1] as usize);
-                for k in lo..hi {
-                    let r = bc.x[k];
-                    acc += r * (kbc[k] * r.dot(xi));
-                }
-                *o = acc;
-            }
-        });
+            });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sph::kernel::CubicSpline;
+
+    #[test]
+    fn lattice_correction_values() {
+        let dx = 0.01;
+        let c13 = lattice_correction(&CubicSpline::new(1.3 * dx), dx);
+        let c10 = lattice_correction(&CubicSpline::new(dx), dx);
+        // the layered sums (about 1.87 and 1.58, see the doc) bound the correction
+        assert!(c13 > 1.0 && c13 < 2.0 / 1.80, "{c13}");
+        assert!(c10 > 2.0 / 1.7 && c10 < 2.0 / 1.45, "{c10}");
     }
 }
 

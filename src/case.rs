@@ -1,0 +1,81 @@
+//! One runnable case: a resolved scene in, curves out. This is the only door `fit`, `sweep`
+//! and `report` use into the solver ("simulate(case) -> curves").
+
+use crate::output::timeseries::Table;
+use crate::scene::{SceneError, SceneSpec};
+use crate::sph::counters::Counters;
+use crate::sph::world::{Sample, StepReport, StopReason, World};
+use crate::sph::{Real, SphError};
+use std::time::Instant;
+
+#[derive(Debug, thiserror::Error)]
+pub enum CaseError {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Sph(#[from] SphError),
+}
+
+/// What a finished run gives back.
+#[derive(Clone, Debug)]
+pub struct Curves {
+    pub samples: Vec<Sample>,
+    pub table: Table,
+    pub probe_names: Vec<String>,
+    pub stop: StopReason,
+    pub wall_s: f64,
+    pub counters: Counters,
+    pub fluid_particles: usize,
+    pub boundary_particles: usize,
+    pub particle_mass_kg: Real,
+}
+
+/// Hooks a caller may attach (progress, frames). All optional.
+#[derive(Default)]
+pub struct Hooks<'a> {
+    /// Called after every step.
+    pub on_step: Option<&'a mut dyn FnMut(&World, &StepReport)>,
+    /// Called at every output sample (after it was recorded).
+    pub on_sample: Option<&'a mut dyn FnMut(&World, &Sample)>,
+}
+
+/// Builds the world of `spec` and runs it to its end time or stop condition.
+pub fn simulate(spec: &SceneSpec, hooks: Hooks<'_>) -> Result<Curves, CaseError> {
+    let setup = spec.build()?;
+    let mut world = World::new(setup)?;
+    let probe_names: Vec<String> = world.probes().iter().map(|p| p.name.clone()).collect();
+    let mut table = Table::new(world.probes());
+    let mut samples = Vec::new();
+    let t0 = Instant::now();
+    let Hooks {
+        mut on_step,
+        mut on_sample,
+    } = hooks;
+    let stop = world.run(
+        spec.end_time_s,
+        spec.output_interval_s,
+        &mut |w, s| {
+            table.push(s, w.last_step());
+            samples.push(s.clone());
+            if let Some(f) = on_sample.as_mut() {
+                f(w, s);
+            }
+        },
+        &mut |w, r| {
+            if let Some(f) = on_step.as_mut() {
+                f(w, r);
+            }
+        },
+    )?;
+    Ok(Curves {
+        samples,
+        table,
+        probe_names,
+        stop,
+        wall_s: t0.elapsed().as_secs_f64(),
+        counters: world.counters.clone(),
+        fluid_particles: world.initial_particles(),
+        boundary_particles: world.boundary_positions().len(),
+        particle_mass_kg: world.mass(),
+    })
+}

@@ -1,0 +1,91 @@
+//! The command line. clap types stay in this module; each subcommand turns its arguments and
+//! files into one typed job for the library.
+//!
+//! Exit codes: 0 ok, 2 bad input (files, keys, arguments), 3 simulation diverged, 1 anything else.
+
+pub mod bench;
+pub mod sim;
+
+use clap::{Parser, Subcommand};
+use std::ffi::OsString;
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "calib",
+    version,
+    about = "Calibrate and study fresh-concrete flow with an embedded 3D SPH solver"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run one scene file and write its time series (and optionally particle frames).
+    Sim(sim::SimArgs),
+    /// Run the fixed benchmark scenes and print speed figures.
+    Bench(bench::BenchArgs),
+}
+
+/// Error kinds that decide the exit code.
+#[derive(Debug, thiserror::Error)]
+pub enum Failure {
+    #[error("{0}")]
+    BadInput(String),
+}
+
+/// Runs the CLI with `args` (program name first).
+pub fn run<I, T>(args: I) -> anyhow::Result<ExitCode>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            e.print().ok();
+            return Ok(ExitCode::from(code));
+        }
+    };
+    match cli.command {
+        Command::Sim(a) => sim::run(a),
+        Command::Bench(a) => bench::run(a),
+    }
+}
+
+/// The exit code for an error: 2 bad input, 3 diverged, 1 otherwise.
+pub fn exit_code(e: &anyhow::Error) -> ExitCode {
+    for cause in e.chain() {
+        if cause.downcast_ref::<crate::scene::SceneError>().is_some()
+            || cause.downcast_ref::<Failure>().is_some()
+        {
+            return ExitCode::from(2);
+        }
+        if let Some(s) = cause.downcast_ref::<crate::sph::SphError>() {
+            return ExitCode::from(match s {
+                crate::sph::SphError::Diverged { .. } => 3,
+                crate::sph::SphError::Setup(_) => 2,
+            });
+        }
+    }
+    ExitCode::from(1)
+}
+
+/// A progress bar on a terminal, hidden otherwise.
+pub(crate) fn progress(len: u64, quiet: bool) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if quiet || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb = indicatif::ProgressBar::new(len);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} ms simulated  {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    pb
+}

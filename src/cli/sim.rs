@@ -1,0 +1,133 @@
+//! `calib sim SCENE.toml [--dx D] [--out DIR] [--vtk]`
+
+use crate::case::{self, Hooks};
+use crate::output::{self, vtk};
+use crate::scene;
+use anyhow::Context;
+use clap::Args;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Args, Debug)]
+pub struct SimArgs {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    /// Override the particle spacing dx, m.
+    #[arg(long)]
+    pub dx: Option<f64>,
+    /// Output folder (default results/sim-NAME).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write VTK particle frames at every output time.
+    #[arg(long)]
+    pub vtk: bool,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// The typed job the engine runs.
+pub struct SimJob {
+    pub spec: scene::SceneSpec,
+    pub out: PathBuf,
+    pub vtk: bool,
+    pub quiet: bool,
+}
+
+impl SimJob {
+    pub fn from_args(a: SimArgs) -> anyhow::Result<SimJob> {
+        let mut spec = scene::load(&a.scene)?;
+        if let Some(dx) = a.dx {
+            spec = spec.with_dx(dx);
+            spec.validate()?;
+        }
+        // Build once up front so that bad input fails before anything is written.
+        spec.build()?;
+        let out = a
+            .out
+            .unwrap_or_else(|| PathBuf::from("results").join(format!("sim-{}", spec.name)));
+        Ok(SimJob {
+            spec,
+            out,
+            vtk: a.vtk,
+            quiet: a.quiet,
+        })
+    }
+}
+
+pub fn run(a: SimArgs) -> anyhow::Result<ExitCode> {
+    let job = SimJob::from_args(a)?;
+    let spec = &job.spec;
+    std::fs::create_dir_all(&job.out).with_context(|| format!("creating {}", job.out.display()))?;
+    let span_ms = ((spec.end_time_s - spec.start_time_s) * 1000.0).max(1.0) as u64;
+    let pb = super::progress(span_ms, job.quiet);
+    let t_start = spec.start_time_s;
+    let mut frame = 0usize;
+    let mut frame_err: Option<std::io::Error> = None;
+    let frames_dir = job.out.join("frames");
+    let mut on_step = |w: &crate::sph::World, r: &crate::sph::StepReport| {
+        pb.set_position(((w.time() - t_start) * 1000.0) as u64);
+        pb.set_message(format!(
+            "{} particles  dt {:.2e} s  cfl {:.2}",
+            r.fluid_particles, r.dt, r.cfl
+        ));
+    };
+    let mut on_sample = |w: &crate::sph::World, _s: &crate::sph::Sample| {
+        if job.vtk && frame_err.is_none() {
+            if let Err(e) = vtk::write_frame(w, &frames_dir.join(format!("fluid_{frame:05}.vtk"))) {
+                frame_err = Some(e);
+            }
+            frame += 1;
+        }
+    };
+    let result = case::simulate(
+        spec,
+        Hooks {
+            on_step: Some(&mut on_step),
+            on_sample: Some(&mut on_sample),
+        },
+    );
+    pb.finish_and_clear();
+    if let Some(e) = frame_err {
+        return Err(e).context("writing VTK frames");
+    }
+    let curves = result?;
+    // Outputs are written only once the run has finished, each atomically.
+    output::write_atomic(
+        &job.out.join("scene.resolved.toml"),
+        spec.to_toml().as_bytes(),
+    )?;
+    output::write_atomic(&job.out.join("timeseries.csv"), &curves.table.to_csv())?;
+    let (version, commit) = output::version();
+    let manifest = serde_json::json!({
+        "calib_version": version,
+        "git_commit": commit,
+        "scene": spec.origin,
+        "name": spec.name,
+        "dx_m": spec.dx_m,
+        "threads": rayon::current_num_threads(),
+        "fluid_particles": curves.fluid_particles,
+        "boundary_particles": curves.boundary_particles,
+        "particle_mass_kg": curves.particle_mass_kg,
+        "stop": format!("{:?}", curves.stop),
+        "steps": curves.counters.steps,
+        "wall_s": curves.wall_s,
+        "vtk_frames": if job.vtk { frame } else { 0 },
+        "outputs": ["timeseries.csv", "scene.resolved.toml"],
+    });
+    output::write_atomic(
+        &job.out.join("manifest.json"),
+        serde_json::to_string_pretty(&manifest)?.as_bytes(),
+    )?;
+    eprintln!(
+        "{}: {} particles, {} steps, stopped by {:?} at t = {:.3} s, {:.1} s wall -> {}",
+        spec.name,
+        curves.fluid_particles,
+        curves.counters.steps,
+        curves.stop,
+        curves.samples.last().map(|s| s.time).unwrap_or(0.0),
+        curves.wall_s,
+        job.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,37 @@
+//! Outputs: time-series CSV, VTK particle frames, manifests. Every file is written to a
+//! temporary name in the same folder and renamed into place, so an interrupted run never
+//! leaves a half-written file and never clobbers a finished one with a partial one.
+
+pub mod timeseries;
+pub mod vtk;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let name = path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp: PathBuf = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all().ok();
+    }
+    std::fs::rename(&tmp, path)
+}
+
+/// calib's version and the git commit it was built from (or "unknown").
+pub fn version() -> (&'static str, &'static str) {
+    (
+        env!("CARGO_PKG_VERSION"),
+        option_env!("CALIB_GIT_COMMIT").unwrap_or("unknown"),
+    )
+}

@@ -1,0 +1,593 @@
+//! Scene file to solver setup: geometry, domain, boundary particles, fluid particles, solver
+//! parameters (like DualSPHysics' GenCase, in-process).
+
+use super::error::{Reporter, SceneError};
+use super::geometry::{
+    BoxWalls, Cylinder, Domain, Geometry, Plane, Plate, PointSet, Prism, Shape, Solid,
+};
+use super::schema::{
+    DomainSpec, IntegratorKind, ProbeSpec, SceneSpec, SolidSpec, SolverSpec, StopSpec, V3,
+};
+use crate::sph::{
+    DfsphParams, HalfSpace, Integrator, Probe, ProbeKind, Real, SolidInfo, SolverParams,
+    StopConditions, Vec3, ViscosityParams, WcsphParams, WorldSetup,
+};
+use std::sync::Arc;
+
+/// Default delta-SPH coefficient [Molteni2009].
+const DEFAULT_DELTA: Real = 0.1;
+/// Default acoustic CFL number.
+const DEFAULT_CFL_ACOUSTIC: Real = 0.25;
+/// The default sound speed is this many times the largest expected flow speed.
+const SOUND_SPEED_OVER_FLOW_SPEED: Real = 10.0;
+
+fn v3(a: &V3) -> Vec3 {
+    Vec3(*a)
+}
+
+/// The geometry of a validated scene before any fluid is placed.
+struct Layout {
+    dx: Real,
+    smoothing_length: Real,
+    spacing: Real,
+    solids: Vec<Solid>,
+    domain: Domain,
+    /// Boundary points of each solid, as sampled (before clipping to the domain and dedupe).
+    samples: Vec<Vec<Vec3>>,
+}
+
+fn make_shape(spec: &SolidSpec, spacing: Real, layers: usize) -> Shape {
+    match spec {
+        SolidSpec::Box {
+            min_m,
+            max_m,
+            open_faces,
+            ..
+        } => {
+            let mut closed = [true; 6];
+            for f in open_faces {
+                closed[f.index()] = false;
+            }
+            Shape::Box(BoxWalls {
+                min: v3(min_m),
+                max: v3(max_m),
+                closed,
+            })
+        }
+        SolidSpec::Plane {
+            point_m, normal, ..
+        } => Shape::Plane(Plane {
+            point: v3(point_m),
+            normal: v3(normal).normalized(),
+        }),
+        SolidSpec::Rectangle {
+            corner_m,
+            edge1_m,
+            edge2_m,
+            ..
+        } => Shape::Plate(Plate::new(
+            v3(corner_m),
+            v3(edge1_m),
+            v3(edge2_m),
+            layers as Real * spacing,
+        )),
+        SolidSpec::Cylinder {
+            axis,
+            center_m,
+            radius_m,
+            from_m,
+            to_m,
+            ..
+        } => Shape::Cylinder(Cylinder {
+            axis: axis.index(),
+            center: v3(center_m),
+            radius: *radius_m,
+            from: *from_m,
+            to: *to_m,
+        }),
+        SolidSpec::Prism {
+            axis,
+            polygon_m,
+            from_m,
+            to_m,
+            open_edges,
+            caps,
+            ..
+        } => Shape::Prism(Prism::new(
+            axis.index(),
+            polygon_m.clone(),
+            *from_m,
+            *to_m,
+            open_edges,
+            *caps,
+        )),
+    }
+}
+
+impl SceneSpec {
+    fn reporter(&self) -> Reporter<'_> {
+        Reporter { file: &self.origin }
+    }
+
+    /// Solids, domain and raw boundary samples of a validated scene.
+    fn layout(&self) -> Layout {
+        let dx = self.dx_m;
+        let smoothing_length = self.smoothing_length_m();
+        let spacing = self.boundary_spacing_m();
+        let layers = self.boundary_layer_count();
+        let solids: Vec<Solid> = self
+            .solids
+            .iter()
+            .enumerate()
+            .map(|(i, s)| Solid {
+                name: s.name_or_default(i),
+                remove_at_s: s.remove_at_s(),
+                shape: make_shape(s, spacing, layers),
+            })
+            .collect();
+        let mut samples: Vec<Option<Vec<Vec3>>> = solids
+            .iter()
+            .map(|s| s.shape.sample_bounded(spacing, layers))
+            .collect();
+        let explicit = self
+            .domain
+            .as_ref()
+            .and_then(|d| d.min_m.zip(d.max_m).map(|c| (c, &d.periodic)));
+        let domain = match explicit {
+            Some(((min, max), periodic)) => {
+                let mut flags = [false; 3];
+                for a in periodic {
+                    flags[a.index()] = true;
+                }
+                Domain {
+                    min: v3(&min),
+                    max: v3(&max),
+                    periodic: flags,
+                }
+            }
+            None => self.automatic_domain(&solids, &samples, spacing, layers, smoothing_length),
+        };
+        for (s, out) in solids.iter().zip(samples.iter_mut()) {
+            if out.is_none() {
+                *out = Some(s.shape.sample(spacing, layers, &domain));
+            }
+        }
+        let samples = samples.into_iter().map(Option::unwrap_or_default).collect();
+        Layout {
+            dx,
+            smoothing_length,
+            spacing,
+            solids,
+            domain,
+            samples,
+        }
+    }
+
+    /// The bounding box of every boundary point (planes aside) and fluid block, reaching each
+    /// plane (where it meets the normal through the box's centre, and its last layer behind),
+    /// expanded by two support radii (4h) on every side.
+    fn automatic_domain(
+        &self,
+        solids: &[Solid],
+        samples: &[Option<Vec<Vec3>>],
+        spacing: Real,
+        layers: usize,
+        smoothing_length: Real,
+    ) -> Domain {
+        let mut points: Vec<Vec3> = samples.iter().flatten().flatten().copied().collect();
+        for b in &self.fluid_blocks {
+            points.push(v3(&b.min_m));
+            points.push(v3(&b.max_m));
+        }
+        let bounds = |points: &[Vec3]| {
+            let inf = Vec3::new(Real::INFINITY, Real::INFINITY, Real::INFINITY);
+            points
+                .iter()
+                .fold((inf, -inf), |(lo, hi), p| (lo.min(*p), hi.max(*p)))
+        };
+        let (lo, hi) = bounds(&points);
+        let centre = (lo + hi) * 0.5;
+        for s in solids {
+            if let Shape::Plane(p) = &s.shape {
+                let foot = centre - p.normal * p.signed(centre);
+                points.push(foot);
+                points.push(foot - p.normal * ((layers as Real - 0.5) * spacing));
+            }
+        }
+        let (lo, hi) = bounds(&points);
+        let margin = 4.0 * smoothing_length;
+        let m = Vec3::new(margin, margin, margin);
+        Domain {
+            min: lo - m,
+            max: hi + m,
+            periodic: [false; 3],
+        }
+    }
+
+    /// The scene's geometry: solids in file order within the resolved domain. This is the
+    /// [`DistanceField`](crate::sph::DistanceField) that [`SceneSpec::build`] hands the solver.
+    pub fn geometry(&self) -> Result<Geometry, SceneError> {
+        self.validate()?;
+        let layout = self.layout();
+        Ok(Geometry::new(layout.solids, layout.domain))
+    }
+
+    /// Turns the scene into the solver's input. Validates first; deterministic (the same scene
+    /// gives the same particles in the same order).
+    ///
+    /// Boundary particles: each solid's samples are clipped to the domain (points within 1e-6
+    /// spacings of a face are clamped onto it; on a periodic axis the upper face wraps onto the
+    /// lower), then a point closer than half a boundary spacing to one already kept is dropped.
+    /// Solids are processed longest-lived first (permanent ones, then gates by decreasing
+    /// `remove_at_s`, ties in file order), so where a gate meets a wall the wall keeps its
+    /// points and opening the gate leaves no hole. The output lists the solids in file order.
+    ///
+    /// Fluid particles: a block's lattice point is kept only if it lies in the domain; inside
+    /// a container present at the start time (when the scene has any); not in a solid body
+    /// (cylinder, plate, behind a plane) present at the start; at least
+    /// `fluid_clearance_over_dx * dx_m` from every wall present at the start; not in an
+    /// outlet; and not within half a spacing of a particle of an earlier block. A block left
+    /// empty is an error naming the rule that removed most of its points.
+    pub fn build(&self) -> Result<WorldSetup, SceneError> {
+        self.validate()?;
+        let r = self.reporter();
+        let layout = self.layout();
+        let (boundary_positions, boundary_solid) = self.boundary_particles(&layout)?;
+        let Layout {
+            dx,
+            smoothing_length,
+            spacing,
+            solids,
+            domain,
+            ..
+        } = layout;
+        let solid_info: Vec<SolidInfo> = solids
+            .iter()
+            .map(|s| SolidInfo {
+                name: s.name.clone(),
+                remove_at_s: s.remove_at_s,
+            })
+            .collect();
+        let geometry = Arc::new(Geometry::new(solids, domain));
+        let outlets: Vec<HalfSpace> = self
+            .outlets
+            .iter()
+            .map(|o| HalfSpace::new(v3(&o.point_m), v3(&o.normal)))
+            .collect();
+        let fluid_positions = self.fluid_particles(&geometry, &outlets, dx)?;
+        let fluid_velocities = match &self.fluid.initial_velocity_m_s {
+            Some(v) => vec![v3(v); fluid_positions.len()],
+            None => Vec::new(),
+        };
+        let params = self
+            .solver_params(&domain)
+            .map_err(|(k, d)| r.other(&k, d))?;
+        Ok(WorldSetup {
+            spacing: dx,
+            smoothing_length,
+            rest_density: self.fluid.density_kg_m3,
+            gravity: v3(&self.gravity_m_s2),
+            fluid_positions,
+            fluid_velocities,
+            boundary_positions,
+            boundary_volume_m3: spacing.powi(3),
+            boundary_solid,
+            solids: solid_info,
+            domain_min: domain.min,
+            domain_max: domain.max,
+            periodic: domain.periodic,
+            outlets,
+            probes: self.probes.iter().map(build_probe).collect(),
+            stop: self.stop_conditions(),
+            distance: Some(geometry),
+            rheology: self.rheology.build(),
+            params,
+            start_time_s: self.start_time_s,
+        })
+    }
+
+    fn boundary_particles(&self, layout: &Layout) -> Result<(Vec<Vec3>, Vec<u32>), SceneError> {
+        let n = layout.solids.len();
+        let lifetime = |i: usize| layout.solids[i].remove_at_s.unwrap_or(Real::INFINITY);
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|a, b| lifetime(*b).total_cmp(&lifetime(*a)).then(a.cmp(b)));
+        let tol = 1e-6 * layout.spacing;
+        let mut set = PointSet::new(&layout.domain, 0.5 * layout.spacing);
+        let mut kept: Vec<Vec<Vec3>> = vec![Vec::new(); n];
+        for &i in &order {
+            for p in &layout.samples[i] {
+                if let Some(q) = layout.domain.place(*p, tol) {
+                    if set.insert(q) {
+                        kept[i].push(q);
+                    }
+                }
+            }
+        }
+        for (i, k) in kept.iter().enumerate() {
+            if k.is_empty() {
+                let what = if layout.samples[i]
+                    .iter()
+                    .any(|p| layout.domain.place(*p, tol).is_some())
+                {
+                    "all its boundary particles coincide with those of other solids"
+                } else {
+                    "it lies outside the domain: move it, or enlarge [domain]"
+                };
+                return Err(self.reporter().other(
+                    &format!("solid[{i}]"),
+                    format!(
+                        "solid[{i}] ({}, \"{}\") has no boundary particle: {what}",
+                        self.solids[i].kind(),
+                        layout.solids[i].name
+                    ),
+                ));
+            }
+        }
+        let mut positions = Vec::new();
+        let mut solid = Vec::new();
+        for (i, k) in kept.into_iter().enumerate() {
+            solid.extend(std::iter::repeat_n(i as u32, k.len()));
+            positions.extend(k);
+        }
+        Ok((positions, solid))
+    }
+
+    fn fluid_particles(
+        &self,
+        geometry: &Geometry,
+        outlets: &[HalfSpace],
+        dx: Real,
+    ) -> Result<Vec<Vec3>, SceneError> {
+        let r = self.reporter();
+        let t0 = self.start_time_s;
+        let domain = *geometry.domain();
+        let need_container = geometry.has_container_at(t0);
+        let clearance = self.fluid_clearance_over_dx * dx - 1e-9 * dx;
+        let mut set = PointSet::new(&domain, 0.5 * dx);
+        let mut out = Vec::new();
+        for (bi, block) in self.fluid_blocks.iter().enumerate() {
+            let key = format!("fluid_block[{bi}]");
+            let (min, max) = (v3(&block.min_m), v3(&block.max_m));
+            let mut n = [0usize; 3];
+            for a in 0..3 {
+                n[a] = ((max[a] - min[a]) / dx + 1e-6).floor() as usize;
+                if n[a] == 0 {
+                    return Err(r.other(
+                        &key,
+                        format!(
+                            "{key} is {} m thick along {}, less than dx_m = {dx}: it holds no \
+                             particle; make it at least dx_m thick",
+                            max[a] - min[a],
+                            ["x", "y", "z"][a]
+                        ),
+                    ));
+                }
+            }
+            // Rejections by the first rule failed, in the order the rules are checked.
+            let mut rejected = [0usize; 6];
+            let mut body = None;
+            let mut outlet = None;
+            let before = out.len();
+            for iz in 0..n[2] {
+                for iy in 0..n[1] {
+                    for ix in 0..n[0] {
+                        let p = min
+                            + Vec3::new(ix as Real + 0.5, iy as Real + 0.5, iz as Real + 0.5) * dx;
+                        let rule = if !domain.holds_fluid(p) {
+                            Some(0)
+                        } else if need_container && !geometry.in_container(p, t0) {
+                            Some(1)
+                        } else if let Some(b) = geometry.body_at(p, t0) {
+                            body = body.or(Some(b));
+                            Some(2)
+                        } else if geometry.distance_at(p, t0) < clearance {
+                            Some(3)
+                        } else if let Some(o) = outlets.iter().position(|o| o.contains(p)) {
+                            outlet = outlet.or(Some(o));
+                            Some(4)
+                        } else if !set.insert(p) {
+                            Some(5)
+                        } else {
+                            None
+                        };
+                        match rule {
+                            Some(k) => rejected[k] += 1,
+                            None => out.push(p),
+                        }
+                    }
+                }
+            }
+            if out.len() == before {
+                let worst = (0..6)
+                    .max_by_key(|k| (rejected[*k], usize::MAX - k))
+                    .unwrap_or(0);
+                let why = match worst {
+                    0 => format!(
+                        "lies outside the domain [{:?} .. {:?}] m",
+                        domain.min.0, domain.max.0
+                    ),
+                    1 => "lies outside every container (box or prism): move it inside one".into(),
+                    2 => {
+                        let b = body.unwrap_or(0);
+                        let name = &geometry.solids()[b].name;
+                        format!("lies inside the solid body of solid[{b}] (\"{name}\")")
+                    }
+                    3 => format!(
+                        "is everywhere closer than fluid_clearance_over_dx * dx_m = {} m to a \
+                         wall: make it larger than twice the clearance",
+                        self.fluid_clearance_over_dx * dx
+                    ),
+                    4 => format!("lies inside outlet[{}]", outlet.unwrap_or(0)),
+                    _ => "lies entirely inside earlier fluid blocks".into(),
+                };
+                return Err(r.other(&key, format!("{key} {why}; no fluid particle survives")));
+            }
+        }
+        Ok(out)
+    }
+
+    /// The DFSPH or WCSPH parameters; Err((key, message)).
+    fn solver_params(&self, domain: &Domain) -> Result<SolverParams, (String, String)> {
+        let s = self.resolved_solver(domain)?;
+        let d = SolverParams::default();
+        let dfsph = DfsphParams::default();
+        let visc = ViscosityParams::default();
+        let integrator = match s.integrator {
+            IntegratorKind::Dfsph => Integrator::Dfsph(DfsphParams {
+                density_tolerance: s.density_tolerance.unwrap_or(dfsph.density_tolerance),
+                divergence_tolerance: s.divergence_tolerance.unwrap_or(dfsph.divergence_tolerance),
+                divergence_solver: s.divergence_solver.unwrap_or(dfsph.divergence_solver),
+                min_iterations: s.min_iterations.unwrap_or(dfsph.min_iterations),
+                max_iterations: s.max_iterations.unwrap_or(dfsph.max_iterations),
+            }),
+            IntegratorKind::Wcsph => Integrator::Wcsph(WcsphParams {
+                sound_speed_m_s: s.sound_speed_m_s.unwrap_or(0.0),
+                delta: s.delta.unwrap_or(DEFAULT_DELTA),
+                cfl_acoustic: s.cfl_acoustic.unwrap_or(DEFAULT_CFL_ACOUSTIC),
+            }),
+        };
+        Ok(SolverParams {
+            integrator,
+            viscosity: ViscosityParams {
+                tolerance: s.viscosity_tolerance.unwrap_or(visc.tolerance),
+                max_iterations: s.viscosity_max_iterations.unwrap_or(visc.max_iterations),
+                boundary_factor: s.viscosity_boundary_factor.unwrap_or(visc.boundary_factor),
+            },
+            cfl: s.cfl.unwrap_or(d.cfl),
+            max_dt_s: s.max_dt_s.unwrap_or(d.max_dt_s),
+            min_dt_s: s.min_dt_s.unwrap_or(d.min_dt_s),
+            max_density_error: s.max_density_error.unwrap_or(d.max_density_error),
+        })
+    }
+
+    /// `[solver]` with every key that applies to its integrator filled in.
+    fn resolved_solver(&self, domain: &Domain) -> Result<SolverSpec, (String, String)> {
+        let mut s = self.solver.clone();
+        let d = SolverParams::default();
+        let visc = ViscosityParams::default();
+        s.cfl.get_or_insert(d.cfl);
+        s.max_dt_s.get_or_insert(d.max_dt_s);
+        s.min_dt_s.get_or_insert(d.min_dt_s);
+        s.max_density_error.get_or_insert(d.max_density_error);
+        s.viscosity_tolerance.get_or_insert(visc.tolerance);
+        s.viscosity_max_iterations
+            .get_or_insert(visc.max_iterations);
+        s.viscosity_boundary_factor
+            .get_or_insert(visc.boundary_factor);
+        match s.integrator {
+            IntegratorKind::Dfsph => {
+                let p = DfsphParams::default();
+                s.density_tolerance.get_or_insert(p.density_tolerance);
+                s.divergence_tolerance.get_or_insert(p.divergence_tolerance);
+                s.divergence_solver.get_or_insert(p.divergence_solver);
+                s.min_iterations.get_or_insert(p.min_iterations);
+                s.max_iterations.get_or_insert(p.max_iterations);
+            }
+            IntegratorKind::Wcsph => {
+                if s.sound_speed_m_s.is_none() {
+                    s.sound_speed_m_s = Some(self.default_sound_speed(domain)?);
+                }
+                s.delta.get_or_insert(DEFAULT_DELTA);
+                s.cfl_acoustic.get_or_insert(DEFAULT_CFL_ACOUSTIC);
+            }
+        }
+        Ok(s)
+    }
+
+    /// c0 = 10 max(sqrt(2 |g| H), |v0|): ten times the speed of a free fall over the domain's
+    /// extent H along gravity, or of the initial velocity v0 if larger (so the Mach number stays
+    /// below about 0.1 and density errors near 1 %).
+    fn default_sound_speed(&self, domain: &Domain) -> Result<Real, (String, String)> {
+        let g = v3(&self.gravity_m_s2);
+        let len = domain.length();
+        let down = g.normalized();
+        let extent: Real = (0..3).map(|a| down[a].abs() * len[a]).sum();
+        let fall = (2.0 * g.norm() * extent).sqrt();
+        let v0 = self
+            .fluid
+            .initial_velocity_m_s
+            .as_ref()
+            .map_or(0.0, |v| v3(v).norm());
+        let c0 = SOUND_SPEED_OVER_FLOW_SPEED * fall.max(v0);
+        if c0 > 0.0 && c0.is_finite() {
+            Ok(c0)
+        } else {
+            Err((
+                "solver.sound_speed_m_s".into(),
+                "solver.sound_speed_m_s cannot be derived without gravity or an initial velocity: \
+                 set it (about 10 times the largest expected speed, m/s)"
+                    .into(),
+            ))
+        }
+    }
+
+    fn stop_conditions(&self) -> StopConditions {
+        let s = self.resolved_stop();
+        StopConditions {
+            when_fluid_gone: s.when_fluid_gone.unwrap_or(false),
+            kinetic_energy_below_j: s.kinetic_energy_below_j,
+            fluid_fraction_below: s.fluid_fraction_below,
+            min_time_s: s.min_time_s,
+        }
+    }
+
+    fn resolved_stop(&self) -> StopSpec {
+        let mut s = self.stop.clone().unwrap_or_default();
+        s.when_fluid_gone.get_or_insert(!self.outlets.is_empty());
+        s
+    }
+
+    /// The scene with every default made explicit: boundary layers, solid names, the domain's
+    /// corners, all solver keys of the integrator (the sound speed included) and the stop
+    /// conditions. It builds the same setup as `self`.
+    pub fn resolved(&self) -> Result<SceneSpec, SceneError> {
+        self.validate()?;
+        let layout = self.layout();
+        let mut out = self.clone();
+        out.boundary_layers = Some(self.boundary_layer_count() as u32);
+        for (i, s) in out.solids.iter_mut().enumerate() {
+            let name = s.name_or_default(i);
+            s.name_mut().get_or_insert(name);
+        }
+        let periodic = self
+            .domain
+            .as_ref()
+            .map(|d| d.periodic.clone())
+            .unwrap_or_default();
+        out.domain = Some(DomainSpec {
+            min_m: Some(layout.domain.min.0),
+            max_m: Some(layout.domain.max.0),
+            periodic,
+        });
+        out.solver = self
+            .resolved_solver(&layout.domain)
+            .map_err(|(k, d)| self.reporter().other(&k, d))?;
+        out.stop = Some(self.resolved_stop());
+        Ok(out)
+    }
+}
+
+fn build_probe(p: &ProbeSpec) -> Probe {
+    let kind = match p {
+        ProbeSpec::CountPast {
+            point_m, normal, ..
+        } => ProbeKind::CountPast(HalfSpace::new(v3(point_m), v3(normal))),
+        ProbeSpec::Front {
+            origin_m,
+            direction,
+            within_point_m,
+            within_normal,
+            ..
+        } => ProbeKind::Front {
+            origin: v3(origin_m),
+            direction: v3(direction).normalized(),
+            within: within_point_m
+                .zip(*within_normal)
+                .map(|(p, n)| HalfSpace::new(v3(&p), v3(&n))),
+        },
+    };
+    Probe {
+        name: p.name().to_string(),
+        kind,
+    }
+}

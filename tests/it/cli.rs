@@ -1,0 +1,88 @@
+//! The CLI on bad input: exit code 2, a message naming the key, nothing written.
+
+use std::process::Command;
+
+fn sim(text: &str) -> (i32, String, std::path::PathBuf, tempfile::TempDir) {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("bad.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_calib"))
+        .args([
+            "sim",
+            scene.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .expect("calib runs");
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        out,
+        dir,
+    )
+}
+
+const GOOD: &str = include_str!("../../studies/scenes/hydrostatic.toml");
+
+fn check(text: &str, needle: &str) {
+    let (code, err, out, _d) = sim(text);
+    assert_eq!(code, 2, "exit code for bad input; stderr: {err}");
+    assert!(
+        err.contains(needle),
+        "message should name `{needle}`: {err}"
+    );
+    assert!(
+        err.contains("bad.toml"),
+        "message should name the file: {err}"
+    );
+    assert!(!out.exists(), "nothing written for bad input");
+}
+
+#[test]
+fn unknown_key_is_named() {
+    check(&GOOD.replace("dx_m = 0.01", "dx_m = 0.01\ndxx = 2"), "dxx");
+}
+
+#[test]
+fn nonpositive_dx_is_named() {
+    check(&GOOD.replace("dx_m = 0.01", "dx_m = -0.01"), "dx_m");
+    check(&GOOD.replace("dx_m = 0.01", "dx_m = 0.0"), "dx_m");
+}
+
+#[test]
+fn fluid_outside_every_container_is_named() {
+    check(
+        &GOOD.replace(
+            "min_m = [0.0, 0.0, 0.0]\nmax_m = [0.1, 0.1, 0.2]",
+            "min_m = [1.0, 1.0, 1.0]\nmax_m = [1.1, 1.1, 1.2]",
+        ),
+        "fluid_block",
+    );
+}
+
+#[test]
+fn no_fluid_is_named() {
+    let i = GOOD.find("[[fluid_block]]").unwrap();
+    let j = GOOD.find("[[probe]]").unwrap();
+    let text = format!("{}{}", &GOOD[..i], &GOOD[j..]);
+    check(&text, "fluid");
+}
+
+#[test]
+fn good_scene_runs_and_writes_outputs() {
+    let (code, err, out, _d) = sim(&GOOD
+        .replace("end_time_s = 1.0", "end_time_s = 0.05")
+        .replace("output_interval_s = 0.1", "output_interval_s = 0.01"));
+    assert_eq!(code, 0, "{err}");
+    let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    assert!(ts.starts_with("time [s],outflow mass [kg]"), "{ts}");
+    assert_eq!(
+        ts.lines().count(),
+        1 + 6,
+        "header + samples at 0, 0.01, ..., 0.05"
+    );
+    assert!(out.join("manifest.json").exists() && out.join("scene.resolved.toml").exists());
+}

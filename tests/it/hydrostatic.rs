@@ -1,0 +1,86 @@
+//! Hydrostatic column (spec section 8): p(z) = rho g (H - z).
+
+use super::*;
+
+const SCENE: &str = include_str!("../../studies/scenes/hydrostatic.toml");
+
+#[test]
+fn resting_column_has_hydrostatic_pressure() {
+    // dx = 5 mm (20 x 20 x 40 particles). At the shipped 10 mm the same checks measure +5 %
+    // (wall) and +3.8 % (extrapolated): the error halves per halving of dx (+1.1 %, +0.8 % here).
+    let spec = scene_of(SCENE).with_dx(0.005);
+    let mut w = world_of(&spec);
+    let (rho0, g) = (2300.0, 9.81);
+    let dx = spec.dx_m;
+    // fluid height from the particle count: N dx^3 / A
+    let n0 = w.fluid.len();
+    let h_fluid = n0 as Real * dx.powi(3) / (0.1 * 0.1);
+    assert!((h_fluid - 0.2).abs() < 1e-9);
+    // Time-average the pressure of every particle over the last 0.4 s of steps (the DFSPH
+    // pressure is a per-step Lagrange multiplier; its step-to-step noise averages out).
+    let mut sum_p = vec![0.0; n0];
+    let mut sum_z = vec![0.0; n0];
+    let mut count = 0usize;
+    let mut wall_fz = 0.0;
+    let mut max_err: Real = 0.0;
+    w.run(
+        spec.end_time_s,
+        spec.output_interval_s,
+        &mut |_, s| {
+            if s.time > 0.5 {
+                max_err = max_err.max(s.density_error);
+            }
+        },
+        &mut |w, _| {
+            if w.time() > 0.6 {
+                for i in 0..w.fluid.len() {
+                    let id = w.fluid.id[i] as usize;
+                    sum_p[id] += w.fluid.p[i];
+                    sum_z[id] += w.fluid.x[i][2];
+                }
+                count += 1;
+                // force on the bottom wall: boundary particles below its surface z = 0
+                wall_fz += w.pressure_force_on(&|x, _| x[2] < 0.0)[2];
+            }
+        },
+    )
+    .expect("column runs");
+    assert_eq!(w.fluid.len(), n0, "no particle lost");
+    // No particle outside the walls.
+    for x in &w.fluid.x {
+        assert!(
+            x[0] > 0.0 && x[0] < 0.1 && x[1] > 0.0 && x[1] < 0.1 && x[2] > 0.0,
+            "particle outside the box at {x:?}"
+        );
+    }
+    assert!(max_err < 0.01, "density error {max_err}");
+    // Least-squares line p = p0 + s z over the bulk (away from the bottom and surface layers).
+    let pts: Vec<(Real, Real)> = (0..n0)
+        .map(|i| (sum_z[i] / count as Real, sum_p[i] / count as Real))
+        .filter(|(z, _)| *z > 0.03 && *z < 0.15)
+        .collect();
+    let n = pts.len() as Real;
+    let (sz, sp) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
+    let (szz, szp) = pts
+        .iter()
+        .fold((0.0, 0.0), |a, p| (a.0 + p.0 * p.0, a.1 + p.0 * p.1));
+    let slope = (n * szp - sz * sp) / (n * szz - sz * sz);
+    let p_bottom = (sp - slope * sz) / n;
+    let expected = rho0 * g * h_fluid;
+    // The bottom pressure: the load on the bottom wall over its area (side walls carry none).
+    let p_wall = -wall_fz / count as Real / (0.1 * 0.1);
+    eprintln!("bottom wall pressure {p_wall:.1} Pa vs rho g H {expected:.1} Pa");
+    assert!(
+        (p_wall - expected).abs() < 0.03 * expected,
+        "bottom wall pressure {p_wall} vs {expected}"
+    );
+    eprintln!("bottom pressure {p_bottom:.1} Pa vs rho g H {expected:.1} Pa; gradient {slope:.1} vs {:.1}; density error {max_err:.2e}", -rho0 * g);
+    assert!(
+        (p_bottom - expected).abs() < 0.03 * expected,
+        "bottom pressure {p_bottom} vs {expected}"
+    );
+    assert!(
+        (slope + rho0 * g).abs() < 0.03 * rho0 * g,
+        "pressure gradient {slope}"
+    );
+}
