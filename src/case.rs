@@ -30,13 +30,18 @@ pub struct Curves {
     pub particle_mass_kg: Real,
 }
 
+/// Called after every step.
+pub type StepHook<'a> = &'a mut dyn FnMut(&World, &StepReport);
+/// Called at every output sample.
+pub type SampleHook<'a> = &'a mut dyn FnMut(&World, &Sample);
+
 /// Hooks a caller may attach (progress, frames). All optional.
 #[derive(Default)]
 pub struct Hooks<'a> {
     /// Called after every step.
-    pub on_step: Option<&'a mut dyn FnMut(&World, &StepReport)>,
+    pub on_step: Option<StepHook<'a>>,
     /// Called at every output sample (after it was recorded).
-    pub on_sample: Option<&'a mut dyn FnMut(&World, &Sample)>,
+    pub on_sample: Option<SampleHook<'a>>,
 }
 
 /// Builds the world of `spec` and runs it to its end time or stop condition.

@@ -2,6 +2,9 @@
 //!
 //! Layers point one way: `sph` <- `rheology` <- `scene` <- ... <- `cli` (see ARCHITECTURE.md).
 
+// `!(x > 0.0)` is deliberate throughout: it is true for NaN, which must be rejected too.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod case;
 pub mod cli;
 pub mod output;

@@ -64,7 +64,19 @@ pub fn exit_code(e: &anyhow::Error) -> ExitCode {
         {
             return ExitCode::from(2);
         }
-        if let Some(s) = cause.downcast_ref::<crate::sph::SphError>() {
+        let sph = cause.downcast_ref::<crate::sph::SphError>().or_else(|| {
+            match cause.downcast_ref::<crate::case::CaseError>() {
+                Some(crate::case::CaseError::Sph(s)) => Some(s),
+                _ => None,
+            }
+        });
+        if matches!(
+            cause.downcast_ref::<crate::case::CaseError>(),
+            Some(crate::case::CaseError::Scene(_))
+        ) {
+            return ExitCode::from(2);
+        }
+        if let Some(s) = sph {
             return ExitCode::from(match s {
                 crate::sph::SphError::Diverged { .. } => 3,
                 crate::sph::SphError::Setup(_) => 2,

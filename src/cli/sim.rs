@@ -65,7 +65,28 @@ pub fn run(a: SimArgs) -> anyhow::Result<ExitCode> {
     let mut frame = 0usize;
     let mut frame_err: Option<std::io::Error> = None;
     let frames_dir = job.out.join("frames");
+    let mut steps = csv::Writer::from_writer(Vec::new());
+    steps.write_record([
+        "time [s]",
+        "dt [s]",
+        "cfl [-]",
+        "pressure iterations [-]",
+        "divergence iterations [-]",
+        "viscosity iterations [-]",
+        "density error [-]",
+        "fluid particles [-]",
+    ])?;
     let mut on_step = |w: &crate::sph::World, r: &crate::sph::StepReport| {
+        let _ = steps.write_record([
+            r.time.to_string(),
+            r.dt.to_string(),
+            r.cfl.to_string(),
+            r.pressure_iterations.to_string(),
+            r.divergence_iterations.to_string(),
+            r.viscosity_iterations.to_string(),
+            r.density_error.to_string(),
+            r.fluid_particles.to_string(),
+        ]);
         pb.set_position(((w.time() - t_start) * 1000.0) as u64);
         pb.set_message(format!(
             "{} particles  dt {:.2e} s  cfl {:.2}",
@@ -98,6 +119,7 @@ pub fn run(a: SimArgs) -> anyhow::Result<ExitCode> {
         spec.to_toml().as_bytes(),
     )?;
     output::write_atomic(&job.out.join("timeseries.csv"), &curves.table.to_csv())?;
+    output::write_atomic(&job.out.join("steps.csv"), &steps.into_inner()?)?;
     let (version, commit) = output::version();
     let manifest = serde_json::json!({
         "calib_version": version,
@@ -113,7 +135,7 @@ pub fn run(a: SimArgs) -> anyhow::Result<ExitCode> {
         "steps": curves.counters.steps,
         "wall_s": curves.wall_s,
         "vtk_frames": if job.vtk { frame } else { 0 },
-        "outputs": ["timeseries.csv", "scene.resolved.toml"],
+        "outputs": ["timeseries.csv", "steps.csv", "scene.resolved.toml"],
     });
     output::write_atomic(
         &job.out.join("manifest.json"),

@@ -125,6 +125,51 @@ impl Grid {
         x
     }
 
+    /// The cells around cell `c` as up to 27 inclusive ranges of linear cell indices, runs of
+    /// cells consecutive along x merged into one range (particles sorted by cell are then one
+    /// contiguous slice per range). Fixed order; wrapped along periodic axes.
+    #[inline]
+    pub fn stencil_rows(&self, c: [usize; 3], out: &mut [(usize, usize); 27]) -> usize {
+        let mut n = 0;
+        let axis = |d: usize, out: &mut [usize; 3]| -> usize {
+            let mut cnt = 0;
+            for off in [-1i64, 0, 1] {
+                let v = c[d] as i64 + off;
+                let dim = self.dims[d] as i64;
+                if self.periodic[d] {
+                    out[cnt] = v.rem_euclid(dim) as usize;
+                    cnt += 1;
+                } else if v >= 0 && v < dim {
+                    out[cnt] = v as usize;
+                    cnt += 1;
+                }
+            }
+            cnt
+        };
+        let (mut ys, mut zs) = ([0usize; 3], [0usize; 3]);
+        let (ny, nz) = (axis(1, &mut ys), axis(2, &mut zs));
+        let cx = c[0] as i64;
+        let dimx = self.dims[0] as i64;
+        for &z in &zs[..nz] {
+            for &y in &ys[..ny] {
+                let row = (z * self.dims[1] + y) * self.dims[0];
+                if !self.periodic[0] || (cx >= 1 && cx + 1 < dimx) {
+                    let lo = (cx - 1).max(0) as usize;
+                    let hi = (cx + 1).min(dimx - 1) as usize;
+                    out[n] = (row + lo, row + hi);
+                    n += 1;
+                } else {
+                    for off in [-1i64, 0, 1] {
+                        let x = (cx + off).rem_euclid(dimx) as usize;
+                        out[n] = (row + x, row + x);
+                        n += 1;
+                    }
+                }
+            }
+        }
+        n
+    }
+
     /// The up-to-27 cells around cell `c` (fixed order; wrapped along periodic axes).
     #[inline]
     pub fn stencil(&self, c: [usize; 3], out: &mut [usize; 27]) -> usize {
@@ -283,14 +328,16 @@ impl PairList {
                 ch.gf.clear();
                 ch.offsets.push(0);
                 let base = c * CHUNK;
-                let mut stencil = [0usize; 27];
+                let mut rows = [(0usize, 0usize); 27];
                 for (l, d) in dens.iter_mut().enumerate() {
                     let i = base + l;
                     let xi = queries[i];
-                    let ns = grid.stencil(grid.cell_coords(xi), &mut stencil);
+                    let ns = grid.stencil_rows(grid.cell_coords(xi), &mut rows);
                     let mut rho = 0.0;
-                    for &cell in &stencil[..ns] {
-                        for j in cells.range(cell) {
+                    for &(lo, hi) in &rows[..ns] {
+                        let range =
+                            cells.cell_start[lo] as usize..cells.cell_start[hi + 1] as usize;
+                        for j in range {
                             if same && j == i {
                                 continue;
                             }

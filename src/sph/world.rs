@@ -175,6 +175,7 @@ pub enum StopReason {
     FluidFraction,
 }
 
+#[allow(clippy::large_enum_variant)] // one per world; boxing buys nothing
 enum Method {
     Dfsph(DfsphParams, Dfsph),
     Wcsph(WcsphParams, Wcsph),

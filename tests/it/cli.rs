@@ -86,3 +86,18 @@ fn good_scene_runs_and_writes_outputs() {
     );
     assert!(out.join("manifest.json").exists() && out.join("scene.resolved.toml").exists());
 }
+
+#[test]
+fn diverging_run_exits_3_naming_time_particle_quantity() {
+    // a density-error bound no solver can meet makes the first step diverge
+    let text = GOOD.replace("[fluid]", "[solver]\nmax_density_error = 1e-12\n\n[fluid]");
+    let (code, err, out, _d) = sim(&text);
+    assert_eq!(code, 3, "{err}");
+    assert!(
+        err.contains("diverged at t =")
+            && err.contains("particle")
+            && err.contains("density error"),
+        "{err}"
+    );
+    assert!(!out.join("timeseries.csv").exists());
+}

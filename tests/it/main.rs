@@ -5,6 +5,7 @@ mod cli;
 mod collapse;
 mod determinism;
 mod hydrostatic;
+mod outlet;
 mod poiseuille;
 
 use calib::scene::{self, SceneSpec};

@@ -9,7 +9,7 @@
 //!
 //! Notation: densities are normalised (rho/rho0); V = m/rho0 is the rest volume of a fluid
 //! particle. With the divergence operator B, (Bu)_i = sum_j V (u_i - u_j).gradW_ij
-//! + c sum_b V_b u_i.gradW_ib (the SPH continuity equation, Eq. 4 [Li2019]), its adjoint
+//! plus c sum_b V_b u_i.gradW_ib (the SPH continuity equation, Eq. 4 [Li2019]), its adjoint
 //! (B^T k)_i = sum_j V (k_i + k_j) gradW_ij + c sum_b V_b k_i gradW_ib is the symmetric pressure
 //! gradient, and a pressure parameter kappa (m^2/s^2, p_i = kappa_i rho_i^2/rho0) changes the
 //! velocity by dv = -dt B^T kappa. Both solvers ask dt^2 B B^T kappa = residual on an active set

@@ -278,14 +278,23 @@ impl Weiler2018 {
                         acc += r * (kfc[k] * r.dot(vij));
                     }
                     let (lo, hi) = (bc.offsets[l] as usize, bc.offsets[l + 1] as usize);
-                    for k in lo..hi {
-                        let r = bc.x[k];
-                        acc += r * (kbc[k] * r.dot(xi));
+                    for (r, k) in bc.x[lo..hi].iter().zip(&kbc[lo..hi]) {
+                        acc += *r * (k * r.dot(xi));
                     }
                     *o = acc;
                 }
             });
     }
+}
+
+#[inline(always)]
+fn add_outer(d: &mut Sym3, x: Vec3, k: Real) {
+    d.0[0] += k * x[0] * x[0];
+    d.0[1] += k * x[1] * x[1];
+    d.0[2] += k * x[2] * x[2];
+    d.0[3] += k * x[0] * x[1];
+    d.0[4] += k * x[0] * x[2];
+    d.0[5] += k * x[1] * x[2];
 }
 
 #[cfg(test)]
@@ -302,14 +311,4 @@ mod tests {
         assert!(c13 > 1.0 && c13 < 2.0 / 1.80, "{c13}");
         assert!(c10 > 2.0 / 1.7 && c10 < 2.0 / 1.45, "{c10}");
     }
-}
-
-#[inline(always)]
-fn add_outer(d: &mut Sym3, x: Vec3, k: Real) {
-    d.0[0] += k * x[0] * x[0];
-    d.0[1] += k * x[1] * x[1];
-    d.0[2] += k * x[2] * x[2];
-    d.0[3] += k * x[0] * x[1];
-    d.0[4] += k * x[0] * x[2];
-    d.0[5] += k * x[1] * x[2];
 }

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Side-by-side speed of calib and SPlisHSPlasH on benchmark scene (1) (460 Pa s dam break,
+# 10,000 particles, 2 s), in one run on this machine: RUNS runs of each, interleaved, medians
+# and their ratio. Needs the machine otherwise idle. Usage: scripts/bench_vs_peer.sh [RUNS] [H_OVER_DX]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+runs=${1:-3}
+hdx=${2:-1.3}
+cargo build --release --quiet
+scripts/peer/setup.sh >&2
+calib_w=(); peer_w=()
+for r in $(seq "$runs"); do
+  c=$(./target/release/calib bench --scenes 1 --runs 1 --h-over-dx "$hdx" --json | grep '^{' | python3 -c 'import json,sys; print(json.load(sys.stdin)["wall_s_median"])')
+  p=$(scripts/peer/.venv/bin/python scripts/peer/splishsplash_bench.py --nu 0.2 2>/dev/null | tail -1 | python3 -c 'import json,sys; print(json.load(sys.stdin)["loop_wall_s"])')
+  echo "run $r: calib ${c} s, SPlisHSPlasH ${p} s" >&2
+  calib_w+=("$c"); peer_w+=("$p")
+done
+python3 - "$hdx" "${calib_w[*]}" "${peer_w[*]}" <<'PY'
+import statistics, sys
+h = sys.argv[1]; c = [float(x) for x in sys.argv[2].split()]; p = [float(x) for x in sys.argv[3].split()]
+mc, mp = statistics.median(c), statistics.median(p)
+print(f"scene (1), 2.0 s simulated: calib (h/dx {h}) median {mc:.2f} s {c}; SPlisHSPlasH 2.19 median {mp:.2f} s {p}; calib/peer = {mc/mp:.2f}")
+PY
