@@ -179,6 +179,8 @@ pub enum StopReason {
 enum Method {
     Dfsph(DfsphParams, Dfsph),
     Wcsph(WcsphParams, Wcsph),
+    /// Placeholder while a method's solver is borrowed out of the world (see `take_method`).
+    Taken,
 }
 
 pub struct World {
@@ -527,23 +529,19 @@ impl World {
         }
     }
 
+    /// Moves the pressure method out, so its scratch can be borrowed mutably beside the rest of
+    /// the world; the caller puts it back.
+    fn take_method(&mut self) -> Method {
+        std::mem::replace(&mut self.method, Method::Taken)
+    }
+
     fn volume(&self) -> Real {
         self.mass / self.rest_density
     }
 
     fn compute_factors(&mut self) {
         let vol = self.volume();
-        let mut m = std::mem::replace(
-            &mut self.method,
-            Method::Wcsph(
-                WcsphParams {
-                    sound_speed_m_s: 0.0,
-                    delta: 0.0,
-                    cfl_acoustic: 0.0,
-                },
-                Wcsph::default(),
-            ),
-        );
+        let mut m = self.take_method();
         if let Method::Dfsph(_, d) = &mut m {
             d.compute_factors(&self.hood(), vol);
         }
@@ -559,17 +557,7 @@ impl World {
         } else {
             return SolveStats::default();
         };
-        let mut m = std::mem::replace(
-            &mut self.method,
-            Method::Wcsph(
-                WcsphParams {
-                    sound_speed_m_s: 0.0,
-                    delta: 0.0,
-                    cfl_acoustic: 0.0,
-                },
-                Wcsph::default(),
-            ),
-        );
+        let mut m = self.take_method();
         let mut st = SolveStats::default();
         if let Method::Dfsph(p, d) = &mut m {
             if p.divergence_solver {
@@ -594,17 +582,7 @@ impl World {
 
     fn pressure_solve(&mut self, dt: Real) -> SolveStats {
         let vol = self.volume();
-        let mut m = std::mem::replace(
-            &mut self.method,
-            Method::Wcsph(
-                WcsphParams {
-                    sound_speed_m_s: 0.0,
-                    delta: 0.0,
-                    cfl_acoustic: 0.0,
-                },
-                Wcsph::default(),
-            ),
-        );
+        let mut m = self.take_method();
         let mut st = SolveStats::default();
         if let Method::Dfsph(p, d) = &mut m {
             let mut v = std::mem::take(&mut self.fluid.v);
@@ -641,10 +619,7 @@ impl World {
     /// WCSPH: pressure from the EOS, v += dt a_p, rho += dt drho/dt. Returns the density error.
     fn wcsph_pressure(&mut self, dt: Real) -> Real {
         let (rho0, h, mass) = (self.rest_density, self.kernel.smoothing_length(), self.mass);
-        let mut m = std::mem::replace(
-            &mut self.method,
-            Method::Dfsph(DfsphParams::default(), Dfsph::default()),
-        );
+        let mut m = self.take_method();
         if let Method::Wcsph(p, w) = &mut m {
             let pp = p.clone();
             self.fluid
@@ -938,6 +913,7 @@ impl World {
                         )
                     }
                     Method::Wcsph(..) => (1.0, self.rest_density * f.p[i] / (f.rho[i] * f.rho[i])),
+                    Method::Taken => unreachable!("method is put back after every stage"),
                 };
                 let nb = ch.nbrs(l);
                 for q in 0..nb.len() {
