@@ -216,6 +216,9 @@ pub struct World {
     scratch_keys: Vec<u32>,
     scratch_perm: Vec<u32>,
     scratch_rho_b: Vec<Real>,
+    scratch_rho_f: Vec<Real>,
+    scratch_mass: Vec<Real>,
+    scratch_strain: Vec<Sym3>,
     scratch_norm_rho: Vec<Real>,
     time: Real,
     steps: u64,
@@ -340,6 +343,9 @@ impl World {
             scratch_keys: Vec::new(),
             scratch_perm: Vec::new(),
             scratch_rho_b: Vec::new(),
+            scratch_rho_f: Vec::new(),
+            scratch_mass: Vec::new(),
+            scratch_strain: Vec::new(),
             scratch_norm_rho: Vec::new(),
             time: setup.start_time_s,
             steps: 0,
@@ -479,8 +485,12 @@ impl World {
         self.fluid.permute(&perm);
         self.scratch_perm = perm;
         let n = self.fluid.len();
-        let mvec = vec![self.mass; n];
-        let mut rho_f = vec![0.0; n];
+        // per-step buffers reused across steps (no allocation in the step loop)
+        self.scratch_mass.clear();
+        self.scratch_mass.resize(n, self.mass);
+        self.scratch_rho_f.resize(n, 0.0);
+        let mvec = &self.scratch_mass;
+        let rho_f = &mut self.scratch_rho_f;
         self.fluid_pairs.build(
             &self.grid,
             &self.kernel,
@@ -488,8 +498,8 @@ impl World {
             &self.fluid.x,
             &self.cells,
             true,
-            &mvec,
-            &mut rho_f,
+            mvec,
+            rho_f,
         );
         self.scratch_rho_b.resize(n, 0.0);
         self.boundary_pairs.build(
@@ -716,7 +726,8 @@ impl World {
                 .for_each(|(d, &x)| *d = df.distance(x, t));
         }
         // velocity gradient grad v_i = sum_j V_j (v_j - v_i) (x) gradW_ij + walls (v_b = 0)
-        let mut d_tensor = vec![Sym3::default(); n];
+        let mut d_tensor = std::mem::take(&mut self.scratch_strain);
+        d_tensor.resize(n, Sym3::default());
         PairList::gather2(
             &mut d_tensor,
             &self.fluid_pairs,
@@ -767,6 +778,7 @@ impl World {
                 };
                 *mu = rh.apparent_viscosity(&inp, st);
             });
+        self.scratch_strain = d_tensor;
     }
 
     /// v += dt g.
