@@ -8,7 +8,9 @@ pub fn header(probes: &[Probe]) -> Vec<String> {
     let mut h: Vec<String> = vec!["time [s]".into(), "outflow mass [kg]".into()];
     for p in probes {
         h.push(match p.kind {
-            ProbeKind::CountPast(_) => format!("{} [particles]", p.name),
+            ProbeKind::CountPast(_) | ProbeKind::CountSlow { .. } => {
+                format!("{} [particles]", p.name)
+            }
             ProbeKind::Front { .. } => format!("{} [m]", p.name),
         });
     }

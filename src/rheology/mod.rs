@@ -4,9 +4,11 @@
 
 pub mod bingham;
 pub mod newtonian;
+pub mod vgm;
 
 pub use bingham::{Bingham, Regularisation};
 pub use newtonian::Newtonian;
+pub use vgm::{Restraint, Vgm, VgmParams, ZoneBox};
 
 use crate::sph::{Real, Rheology};
 use serde::{Deserialize, Serialize};
@@ -31,6 +33,9 @@ pub enum RheologyConfig {
         #[serde(default)]
         regularisation: Regularisation,
     },
+    /// The viscous-granular model of [Li2019] Eq. 7, with the boundary restraint (Eqs. 12-13)
+    /// in `[rheology.restraint]`.
+    Vgm(VgmParams),
 }
 
 impl RheologyConfig {
@@ -56,6 +61,7 @@ impl RheologyConfig {
                 pos("plastic_viscosity_pa_s", *plastic_viscosity_pa_s)?;
                 regularisation.validate()
             }
+            RheologyConfig::Vgm(p) => p.validate().map_err(|m| format!("rheology.{m}")),
         }
     }
 
@@ -71,6 +77,7 @@ impl RheologyConfig {
                 plastic_viscosity_pa_s,
                 regularisation,
             }),
+            RheologyConfig::Vgm(params) => Arc::new(Vgm { params }),
         }
     }
 }

@@ -10,7 +10,7 @@ use super::schema::{
 };
 use crate::sph::{
     DfsphParams, HalfSpace, Integrator, Probe, ProbeKind, Real, SolidInfo, SolverParams,
-    StopConditions, Vec3, ViscosityParams, WcsphParams, WorldSetup,
+    StopConditions, Vec3, ViscosityParams, WallLaw, WcsphParams, WorldSetup,
 };
 use std::sync::Arc;
 
@@ -452,6 +452,14 @@ impl SceneSpec {
                 tolerance: s.viscosity_tolerance.unwrap_or(visc.tolerance),
                 max_iterations: s.viscosity_max_iterations.unwrap_or(visc.max_iterations),
                 boundary_factor: s.viscosity_boundary_factor.unwrap_or(visc.boundary_factor),
+                wall_law: match &self.wall_slip {
+                    None => WallLaw::NoSlip,
+                    Some(w) => WallLaw::YieldSlip {
+                        yield_stress_pa: w.yield_stress_pa,
+                        viscosity_pa_s_per_m: w.viscosity_pa_s_per_m,
+                        creep_speed_m_s: w.creep_speed_m_s,
+                    },
+                },
             },
             cfl: s.cfl.unwrap_or(d.cfl),
             max_dt_s: s.max_dt_s.unwrap_or(d.max_dt_s),
@@ -584,6 +592,16 @@ fn build_probe(p: &ProbeSpec) -> Probe {
             within: within_point_m
                 .zip(*within_normal)
                 .map(|(p, n)| HalfSpace::new(v3(&p), v3(&n))),
+        },
+        ProbeSpec::CountSlow {
+            min_m,
+            max_m,
+            max_speed_m_s,
+            ..
+        } => ProbeKind::CountSlow {
+            min: v3(min_m),
+            max: v3(max_m),
+            max_speed: *max_speed_m_s,
         },
     };
     Probe {

@@ -81,6 +81,9 @@ pub struct SceneSpec {
     pub fluid: FluidSpec,
     /// Constitutive law, tagged by `model`.
     pub rheology: RheologyConfig,
+    /// Visco-plastic wall slip at every wall; default: no slip.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_slip: Option<WallSlipSpec>,
     /// Solver settings; every key optional (default: DFSPH with the solver's defaults).
     #[serde(default)]
     pub solver: SolverSpec,
@@ -103,6 +106,25 @@ pub struct SceneSpec {
     /// Measurements sampled at each output, `[[probe]]` tables.
     #[serde(default, rename = "probe", skip_serializing_if = "Vec::is_empty")]
     pub probes: Vec<ProbeSpec>,
+}
+
+/// `[wall_slip]`: the wall traction is tau_sy + eta_s v_slip once the material slips; below
+/// tau_sy it sticks ([`crate::sph::WallLaw::YieldSlip`]).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WallSlipSpec {
+    /// Wall slip yield stress tau_sy, Pa (>= 0).
+    pub yield_stress_pa: Real,
+    /// Wall slip viscosity eta_s, Pa s/m (>= 0).
+    pub viscosity_pa_s_per_m: Real,
+    /// Regularisation speed v_c of the stick branch, m/s (default 1e-3; > 0). Assumption of
+    /// calib, not the paper's: below v_c the law is a drag of tau_sy / v_c per unit speed.
+    #[serde(default = "default_creep_speed")]
+    pub creep_speed_m_s: Real,
+}
+
+fn default_creep_speed() -> Real {
+    1e-3
 }
 
 /// `[fluid]`
@@ -453,12 +475,24 @@ pub enum ProbeSpec {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         within_normal: Option<V3>,
     },
+    /// Number of fluid particles inside the box [min_m, max_m] moving slower than
+    /// `max_speed_m_s` (e.g. material stopped behind bars).
+    CountSlow {
+        /// Unique, non-empty probe name.
+        name: String,
+        min_m: V3,
+        max_m: V3,
+        /// Speed threshold, m/s (> 0).
+        max_speed_m_s: Real,
+    },
 }
 
 impl ProbeSpec {
     pub fn name(&self) -> &str {
         match self {
-            ProbeSpec::CountPast { name, .. } | ProbeSpec::Front { name, .. } => name,
+            ProbeSpec::CountPast { name, .. }
+            | ProbeSpec::Front { name, .. }
+            | ProbeSpec::CountSlow { name, .. } => name,
         }
     }
 }
@@ -596,6 +630,11 @@ impl SceneSpec {
         self.rheology
             .validate()
             .map_err(|m| r.other("rheology", m))?;
+        if let Some(w) = &self.wall_slip {
+            c.non_negative("wall_slip.yield_stress_pa", w.yield_stress_pa)?;
+            c.non_negative("wall_slip.viscosity_pa_s_per_m", w.viscosity_pa_s_per_m)?;
+            c.positive("wall_slip.creep_speed_m_s", w.creep_speed_m_s)?;
+        }
         self.validate_solver(&c)?;
         self.validate_domain(&c)?;
         self.validate_stop(&c)?;
@@ -636,6 +675,15 @@ impl SceneSpec {
                 } => {
                     c.finite3(&format!("{key}.point_m"), point_m)?;
                     c.direction(&format!("{key}.normal"), normal)?;
+                }
+                ProbeSpec::CountSlow {
+                    min_m,
+                    max_m,
+                    max_speed_m_s,
+                    ..
+                } => {
+                    c.corners(&key, min_m, max_m)?;
+                    c.positive(&format!("{key}.max_speed_m_s"), *max_speed_m_s)?;
                 }
                 ProbeSpec::Front {
                     origin_m,

@@ -1,7 +1,7 @@
 //! The plug-in point for constitutive laws: a generalised Newtonian apparent viscosity as a pure
 //! function of the particle's kinematics and its own Lagrangian history state.
 
-use super::{Real, Sym3};
+use super::{Real, Sym3, Vec3};
 
 /// Number of per-particle state slots a rheology may use (history, and quantities to output).
 pub const STATE_SLOTS: usize = 8;
@@ -11,6 +11,9 @@ pub type StateSlots = [Real; STATE_SLOTS];
 /// What a rheology sees of one particle in one step.
 #[derive(Clone, Copy, Debug)]
 pub struct RheologyInput {
+    /// Position, m, and velocity, m/s (at the start of the step).
+    pub position: Vec3,
+    pub velocity: Vec3,
     /// Strain-rate tensor D = (grad v + grad v^T)/2, 1/s.
     pub strain_rate: Sym3,
     /// Shear rate gammadot = sqrt(2 D:D), 1/s.

@@ -56,6 +56,8 @@ pub enum ProbeKind {
         direction: Vec3,
         within: Option<HalfSpace>,
     },
+    /// Number of fluid particles inside the box [min, max] slower than `max_speed` (m/s).
+    CountSlow { min: Vec3, max: Vec3, max_speed: Real },
 }
 
 #[derive(Clone, Debug)]
@@ -129,6 +131,33 @@ pub struct ViscosityParams {
     pub max_iterations: usize,
     /// Viscosity towards walls as a multiple of the particle's own (1 = no-slip; default 1).
     pub boundary_factor: Real,
+    /// The tangential law at walls (default no-slip).
+    pub wall_law: WallLaw,
+}
+
+/// Tangential law between fluid and wall (boundary) particles.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum WallLaw {
+    /// No slip: the wall's mirror velocity enters the viscous operator ([Adami2012]).
+    #[default]
+    NoSlip,
+    /// Visco-plastic slip (Murata & Suzuki; [Li2019]'s "boundary resistance model"): the wall
+    /// traction is tau_w = tau_sy + eta_s v_slip once the material slips; below tau_sy it
+    /// sticks. Applied as an implicit tangential drag on the fluid particles that touch a wall,
+    /// in place of the no-slip viscous wall term:
+    ///   F_i = -a_i (eta_s + tau_sy / max(|v_t,i|, v_c)) v_t,i
+    /// with a_i the particle's share of the wall area (its wall kernel weight, normalised so the
+    /// shares of a column of particles over a plane wall add up to the column's area) and v_c a
+    /// regularisation speed below which the law is a very stiff drag (the "stick" branch: the
+    /// material creeps at v < v_c tau_w/tau_sy). Slip speed is lagged one step (Picard).
+    YieldSlip {
+        /// Wall slip yield stress tau_sy, Pa.
+        yield_stress_pa: Real,
+        /// Wall slip viscosity eta_s, Pa s/m.
+        viscosity_pa_s_per_m: Real,
+        /// Regularisation speed v_c, m/s.
+        creep_speed_m_s: Real,
+    },
 }
 
 impl Default for ViscosityParams {
@@ -137,6 +166,7 @@ impl Default for ViscosityParams {
             tolerance: 1e-3,
             max_iterations: 500,
             boundary_factor: 1.0,
+            wall_law: WallLaw::NoSlip,
         }
     }
 }

@@ -8,6 +8,7 @@ use super::pressure::{dfsph::SolveStats, Dfsph, Hood, Wcsph};
 use super::reduce;
 use super::rheology::{RheologyInput, StateSlots};
 use super::setup::*;
+use super::viscosity::wall_slip;
 use super::viscosity::weiler2018::{ViscousSystem, Weiler2018};
 use super::{Real, Rheology, Sym3, Vec3};
 use rayon::prelude::*;
@@ -219,6 +220,9 @@ pub struct World {
     scratch_rho_f: Vec<Real>,
     scratch_mass: Vec<Real>,
     scratch_strain: Vec<Sym3>,
+    scratch_drag: Vec<Sym3>,
+    /// [`wall_slip::wall_weight_length`] (0 when walls are no-slip).
+    wall_ell: Real,
     scratch_norm_rho: Vec<Real>,
     time: Real,
     steps: u64,
@@ -308,6 +312,14 @@ impl World {
             &setup.boundary_solid,
             &solid_present,
         );
+        let wall_ell = match setup.params.viscosity.wall_law {
+            WallLaw::NoSlip => 0.0,
+            WallLaw::YieldSlip { .. } => wall_slip::wall_weight_length(
+                &kernel,
+                setup.spacing,
+                setup.boundary_volume_m3.cbrt(),
+            ),
+        };
         let w = World {
             kernel,
             spacing: setup.spacing,
@@ -346,6 +358,8 @@ impl World {
             scratch_rho_f: Vec::new(),
             scratch_mass: Vec::new(),
             scratch_strain: Vec::new(),
+            scratch_drag: Vec::new(),
+            wall_ell,
             scratch_norm_rho: Vec::new(),
             time: setup.start_time_s,
             steps: 0,
@@ -767,6 +781,8 @@ impl World {
                 let d = d_tensor[i];
                 *gd = (2.0 * d.ddot_self()).sqrt();
                 let inp = RheologyInput {
+                    position: f.x[i],
+                    velocity: f.v[i],
                     strain_rate: d,
                     shear_rate: *gd,
                     pressure: f.p[i],
@@ -789,6 +805,21 @@ impl World {
 
     /// The implicit viscosity solve. Returns CG iterations.
     fn viscosity_solve(&mut self, dt: Real) -> usize {
+        let mut drag = std::mem::take(&mut self.scratch_drag);
+        wall_slip::drag_blocks(
+            &wall_slip::SlipInputs {
+                boundary: &self.boundary_pairs,
+                boundary_volume: &self.boundary.volume,
+                kernel: &self.kernel,
+                mass: self.mass,
+                density: &self.fluid.rho,
+                velocity: &self.fluid.v,
+                dt,
+                ell: self.wall_ell,
+            },
+            &self.params.viscosity.wall_law,
+            &mut drag,
+        );
         let sys = ViscousSystem {
             fluid: &self.fluid_pairs,
             boundary: &self.boundary_pairs,
@@ -799,16 +830,21 @@ impl World {
             smoothing_length: self.kernel.smoothing_length(),
             dt,
             correction: self.viscosity_correction,
+            wall_drag: &drag,
         };
-        if self.fluid.mu.iter().all(|&m| m == 0.0) {
-            return 0;
-        }
-        let (it, _res) = self.viscosity.solve(
-            &sys,
-            &self.params.viscosity,
-            &mut self.fluid.v,
-            &mut self.fluid.visc_dv,
-        );
+        let it = if self.fluid.mu.iter().all(|&m| m == 0.0) && drag.is_empty() {
+            0
+        } else {
+            self.viscosity
+                .solve(
+                    &sys,
+                    &self.params.viscosity,
+                    &mut self.fluid.v,
+                    &mut self.fluid.visc_dv,
+                )
+                .0
+        };
+        self.scratch_drag = drag;
         it
     }
 
@@ -972,6 +1008,22 @@ impl World {
                     } else {
                         0.0
                     }
+                }
+                ProbeKind::CountSlow {
+                    min,
+                    max,
+                    max_speed,
+                } => {
+                    let s2 = max_speed * max_speed;
+                    reduce::sum(n, |i| {
+                        let x = f.x[i];
+                        let inside = (0..3).all(|a| x[a] >= min[a] && x[a] <= max[a]);
+                        if inside && f.v[i].norm2() < s2 {
+                            1.0
+                        } else {
+                            0.0
+                        }
+                    })
                 }
             })
             .collect();

@@ -105,6 +105,9 @@ pub struct ViscousSystem<'a> {
     pub dt: Real,
     /// Multiplier of the operator from [`lattice_correction`] (1 = plain [Weiler2018]).
     pub correction: Real,
+    /// Wall-slip drag blocks per particle ([`super::wall_slip::drag_blocks`]); empty for
+    /// no-slip walls. When given, they replace the mirrored viscous wall term.
+    pub wall_drag: &'a [Sym3],
 }
 
 #[inline(always)]
@@ -144,7 +147,8 @@ impl Weiler2018 {
         }
         self.precond.resize(n, Sym3::default());
         let (rho, mu) = (sys.density, sys.viscosity);
-        let bf = params.boundary_factor;
+        let slip = !sys.wall_drag.is_empty();
+        let bf = if slip { 0.0 } else { params.boundary_factor };
         // Pair coefficients and block-Jacobi preconditioner, chunk by chunk.
         self.kf
             .par_iter_mut()
@@ -178,6 +182,12 @@ impl Weiler2018 {
                                 / (rho[i] * (x.norm2() + eps));
                         kb.push(kib);
                         add_outer(&mut d, x, kib);
+                    }
+                    if slip {
+                        let w = sys.wall_drag[i];
+                        for (a, b) in d.0.iter_mut().zip(w.0) {
+                            *a += b;
+                        }
                     }
                     *pslot =
                         d.inverse()
@@ -266,6 +276,7 @@ impl Weiler2018 {
                 let fc = &sys.fluid.chunks[ci];
                 let bc = &sys.boundary.chunks[ci];
                 let (kfc, kbc) = (&kf[ci], &kb[ci]);
+                let slip = !sys.wall_drag.is_empty();
                 let base = ci * CHUNK;
                 for (l, o) in out.iter_mut().enumerate() {
                     let i = base + l;
@@ -278,8 +289,12 @@ impl Weiler2018 {
                         acc += r * (kfc[k] * r.dot(vij));
                     }
                     let (lo, hi) = (bc.offsets[l] as usize, bc.offsets[l + 1] as usize);
-                    for (r, k) in bc.x[lo..hi].iter().zip(&kbc[lo..hi]) {
-                        acc += *r * (k * r.dot(xi));
+                    if slip {
+                        acc += sys.wall_drag[i].mul_vec(xi);
+                    } else {
+                        for (r, k) in bc.x[lo..hi].iter().zip(&kbc[lo..hi]) {
+                            acc += *r * (k * r.dot(xi));
+                        }
                     }
                     *o = acc;
                 }

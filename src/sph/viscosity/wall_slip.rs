@@ -1,0 +1,148 @@
+//! Visco-plastic wall slip ([`WallLaw::YieldSlip`]): the implicit tangential drag blocks that
+//! replace the no-slip viscous wall term for the fluid particles touching a wall.
+//!
+//! # References
+//! - [Murata1993] J. Murata, K. Suzuki, visco-plastic slip at walls (as used by [Li2019]).
+//! - [Li2019] spec section 4: tau_w = tau_sy + eta_s v_slip; no slip below tau_sy.
+//!
+//! Each particle i with wall neighbours gets
+//!   omega_i = sum_b V_b W_ib                 (its wall kernel weight, dimensionless)
+//!   n_i     = normalised sum_b V_b |gf_ib| x_ib   (wall normal into the fluid)
+//!   a_i     = omega_i V_i / ell              (its share of the wall area, m^2)
+//! where ell = sum over a column of fluid layers of omega(z_k) dx (a length, computed once on the
+//! lattice by [`wall_weight_length`]), so that the shares of a column over a plane wall add up
+//! to the column's cross-section dx^2 and the total drag on a rigid block is exactly the slip
+//! law times the contact area. The drag enters the viscous system m v - dt F = m v* as the block
+//! dt a_i c_i (I - n_i n_i^T), c_i = eta_s + tau_sy / max(|v_t|, v_c) (a Picard linearisation:
+//! |v_t| is the tangential speed of the predicted velocity v*).
+
+use crate::sph::kernel::CubicSpline;
+use crate::sph::neighbors::PairList;
+use crate::sph::setup::WallLaw;
+use crate::sph::{Real, Sym3, Vec3};
+use rayon::prelude::*;
+
+/// ell = sum_{k >= 0} omega((k + 1/2) dx) dx for a fluid lattice of spacing `dx` over a plane
+/// wall of dummy particles of spacing `spacing` (layers at -(m + 1/2) spacing, as the scene
+/// samples them), averaged over the in-plane offset of the two lattices.
+pub fn wall_weight_length(kernel: &CubicSpline, dx: Real, spacing: Real) -> Real {
+    const OFFSETS: usize = 4;
+    let rs = kernel.support_radius();
+    let n = (rs / spacing).ceil() as i64 + 1;
+    let vol = spacing.powi(3);
+    let mut ell = 0.0;
+    let mut k = 0;
+    loop {
+        let z = (k as Real + 0.5) * dx;
+        if z >= rs + spacing {
+            break;
+        }
+        let mut om = 0.0;
+        for o in 0..OFFSETS * OFFSETS {
+            let (ox, oy) = (
+                (o % OFFSETS) as Real / OFFSETS as Real * spacing,
+                (o / OFFSETS) as Real / OFFSETS as Real * spacing,
+            );
+            for m in 0..n {
+                let zb = -(m as Real + 0.5) * spacing;
+                for i in -n..=n {
+                    for j in -n..=n {
+                        let d = Vec3::new(i as Real * spacing + ox, j as Real * spacing + oy, zb - z);
+                        om += vol * kernel.w(d.norm());
+                    }
+                }
+            }
+        }
+        ell += om / (OFFSETS * OFFSETS) as Real * dx;
+        k += 1;
+    }
+    ell
+}
+
+/// Everything the drag blocks need.
+pub struct SlipInputs<'a> {
+    pub boundary: &'a PairList,
+    pub boundary_volume: &'a [Real],
+    pub kernel: &'a CubicSpline,
+    pub mass: Real,
+    pub density: &'a [Real],
+    /// Predicted velocity v*, m/s.
+    pub velocity: &'a [Vec3],
+    pub dt: Real,
+    /// [`wall_weight_length`], m.
+    pub ell: Real,
+}
+
+/// Fills `out[i]` with dt a_i c_i (I - n n^T) (zero for particles without wall neighbours).
+/// Returns nothing for [`WallLaw::NoSlip`] (leaves `out` empty).
+pub fn drag_blocks(inp: &SlipInputs<'_>, law: &WallLaw, out: &mut Vec<Sym3>) {
+    let WallLaw::YieldSlip {
+        yield_stress_pa: tau_sy,
+        viscosity_pa_s_per_m: eta_s,
+        creep_speed_m_s: v_c,
+    } = *law
+    else {
+        out.clear();
+        return;
+    };
+    let n = inp.velocity.len();
+    out.resize(n, Sym3::default());
+    out.par_chunks_mut(crate::sph::reduce::CHUNK)
+        .zip(inp.boundary.chunks.par_iter())
+        .enumerate()
+        .for_each(|(c, (o, bc))| {
+            let base = c * crate::sph::reduce::CHUNK;
+            for (l, slot) in o.iter_mut().enumerate() {
+                let i = base + l;
+                let nb = bc.nbrs(l);
+                if nb.is_empty() {
+                    *slot = Sym3::default();
+                    continue;
+                }
+                let mut omega = 0.0;
+                let mut nrm = Vec3::ZERO;
+                for k in 0..nb.len() {
+                    let vb = inp.boundary_volume[nb.j[k] as usize];
+                    let x = nb.x[k];
+                    omega += vb * inp.kernel.w(x.norm());
+                    nrm += x * (-nb.gf[k] * vb);
+                }
+                let len = nrm.norm();
+                if !(len > 0.0) || !(omega > 0.0) {
+                    *slot = Sym3::default();
+                    continue;
+                }
+                let nv = nrm * (1.0 / len);
+                let v = inp.velocity[i];
+                let vt = v - nv * v.dot(nv);
+                let area = omega * inp.mass / inp.density[i] / inp.ell;
+                let coef = inp.dt * area * (eta_s + tau_sy / vt.norm().max(v_c));
+                *slot = Sym3([
+                    coef * (1.0 - nv[0] * nv[0]),
+                    coef * (1.0 - nv[1] * nv[1]),
+                    coef * (1.0 - nv[2] * nv[2]),
+                    -coef * nv[0] * nv[1],
+                    -coef * nv[0] * nv[2],
+                    -coef * nv[1] * nv[2],
+                ]);
+            }
+        });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wall_weight_length_is_about_half_the_support() {
+        // omega(z) falls from about 0.5 at the wall to 0 at 2h: ell is a fraction of 2h
+        let dx = 0.01;
+        let k = CubicSpline::new(1.3 * dx);
+        let ell = wall_weight_length(&k, dx, dx);
+        assert!(ell > 0.2 * 2.6 * dx && ell < 0.6 * 2.6 * dx, "{ell}");
+        // scales with dx
+        let k2 = CubicSpline::new(1.3 * 0.02);
+        let ell2 = wall_weight_length(&k2, 0.02, 0.02);
+        assert!((ell2 / ell - 2.0).abs() < 1e-9, "{ell2} {ell}");
+    }
+}
