@@ -4,6 +4,7 @@
 //! Exit codes: 0 ok, 2 bad input (files, keys, arguments), 3 simulation diverged, 1 anything else.
 
 pub mod bench;
+pub mod concrete_sim;
 pub mod sim;
 
 use clap::{Parser, Subcommand};

@@ -10,8 +10,10 @@ use std::process::ExitCode;
 
 #[derive(Args, Debug)]
 pub struct SimArgs {
-    /// Scene file (TOML).
+    /// Scene file (TOML), or a concrete test: `vfunnel` or `lbox` (see the options below).
     pub scene: PathBuf,
+    #[command(flatten)]
+    pub concrete: super::concrete_sim::ConcreteArgs,
     /// Override the particle spacing dx, m.
     #[arg(long)]
     pub dx: Option<f64>,
@@ -36,6 +38,7 @@ pub struct SimJob {
 
 impl SimJob {
     pub fn from_args(a: SimArgs) -> anyhow::Result<SimJob> {
+        super::concrete_sim::reject_for_scene(&a.concrete)?;
         let mut spec = scene::load(&a.scene)?;
         if let Some(dx) = a.dx {
             spec = spec.with_dx(dx);
@@ -56,15 +59,29 @@ impl SimJob {
 }
 
 pub fn run(a: SimArgs) -> anyhow::Result<ExitCode> {
+    if super::concrete_sim::is_concrete(&a.scene) {
+        return super::concrete_sim::run(a);
+    }
     let job = SimJob::from_args(a)?;
-    let spec = &job.spec;
-    std::fs::create_dir_all(&job.out).with_context(|| format!("creating {}", job.out.display()))?;
+    run_scene(&job.spec, &job.out, job.vtk, job.quiet)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Runs one scene and writes timeseries.csv, steps.csv, scene.resolved.toml, manifest.json
+/// (and VTK frames) into `out`, each atomically and only after the run.
+pub fn run_scene(
+    spec: &scene::SceneSpec,
+    out: &std::path::Path,
+    vtk_frames: bool,
+    quiet: bool,
+) -> anyhow::Result<case::Curves> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let span_ms = ((spec.end_time_s - spec.start_time_s) * 1000.0).max(1.0) as u64;
-    let pb = super::progress(span_ms, job.quiet);
+    let pb = super::progress(span_ms, quiet);
     let t_start = spec.start_time_s;
     let mut frame = 0usize;
     let mut frame_err: Option<std::io::Error> = None;
-    let frames_dir = job.out.join("frames");
+    let frames_dir = out.join("frames");
     let mut steps = csv::Writer::from_writer(Vec::new());
     steps.write_record([
         "time [s]",
@@ -94,7 +111,7 @@ pub fn run(a: SimArgs) -> anyhow::Result<ExitCode> {
         ));
     };
     let mut on_sample = |w: &crate::sph::World, _s: &crate::sph::Sample| {
-        if job.vtk && frame_err.is_none() {
+        if vtk_frames && frame_err.is_none() {
             if let Err(e) = vtk::write_frame(w, &frames_dir.join(format!("fluid_{frame:05}.vtk"))) {
                 frame_err = Some(e);
             }
@@ -115,11 +132,11 @@ pub fn run(a: SimArgs) -> anyhow::Result<ExitCode> {
     let curves = result?;
     // Outputs are written only once the run has finished, each atomically.
     output::write_atomic(
-        &job.out.join("scene.resolved.toml"),
+        &out.join("scene.resolved.toml"),
         spec.to_toml().as_bytes(),
     )?;
-    output::write_atomic(&job.out.join("timeseries.csv"), &curves.table.to_csv())?;
-    output::write_atomic(&job.out.join("steps.csv"), &steps.into_inner()?)?;
+    output::write_atomic(&out.join("timeseries.csv"), &curves.table.to_csv())?;
+    output::write_atomic(&out.join("steps.csv"), &steps.into_inner()?)?;
     let (version, commit) = output::version();
     let manifest = serde_json::json!({
         "calib_version": version,
@@ -134,11 +151,11 @@ pub fn run(a: SimArgs) -> anyhow::Result<ExitCode> {
         "stop": format!("{:?}", curves.stop),
         "steps": curves.counters.steps,
         "wall_s": curves.wall_s,
-        "vtk_frames": if job.vtk { frame } else { 0 },
+        "vtk_frames": if vtk_frames { frame } else { 0 },
         "outputs": ["timeseries.csv", "steps.csv", "scene.resolved.toml"],
     });
     output::write_atomic(
-        &job.out.join("manifest.json"),
+        &out.join("manifest.json"),
         serde_json::to_string_pretty(&manifest)?.as_bytes(),
     )?;
     eprintln!(
@@ -149,7 +166,7 @@ pub fn run(a: SimArgs) -> anyhow::Result<ExitCode> {
         curves.stop,
         curves.samples.last().map(|s| s.time).unwrap_or(0.0),
         curves.wall_s,
-        job.out.display()
+        out.display()
     );
-    Ok(ExitCode::SUCCESS)
+    Ok(curves)
 }

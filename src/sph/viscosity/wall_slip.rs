@@ -135,11 +135,12 @@ mod tests {
 
     #[test]
     fn wall_weight_length_is_about_half_the_support() {
-        // omega(z) falls from about 0.5 at the wall to 0 at 2h: ell is a fraction of 2h
+        // omega(z) is about 0.5 on the wall surface and falls to 0 at 2h; on the lattice the
+        // first layer (z = dx/2) carries most of it: ell is a fraction of dx
         let dx = 0.01;
         let k = CubicSpline::new(1.3 * dx);
         let ell = wall_weight_length(&k, dx, dx);
-        assert!(ell > 0.2 * 2.6 * dx && ell < 0.6 * 2.6 * dx, "{ell}");
+        assert!(ell > 0.1 * dx && ell < 0.5 * dx, "{ell}");
         // scales with dx
         let k2 = CubicSpline::new(1.3 * 0.02);
         let ell2 = wall_weight_length(&k2, 0.02, 0.02);

@@ -1,0 +1,255 @@
+//! One concrete test case (test geometry, mix, material model, restraint on/off, resolution)
+//! and what it gives back: the curves fit and sweep work with. `ConcreteCase::run` is the only
+//! way calibration and studies reach the solver (through [`crate::case::simulate`]).
+
+use super::geometry::{parse_scene, GeometryError, TestSpec};
+use super::mix::NamedMix;
+use crate::case::{simulate, CaseError, Curves, Hooks};
+use crate::rheology::{Regularisation, Restraint, RheologyConfig, VgmParams};
+use crate::scene::SceneSpec;
+use crate::sph::world::StopReason;
+use crate::sph::Real;
+use serde::{Deserialize, Serialize};
+
+/// The constitutive law of a case.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Material {
+    /// [Li2019]'s VGM with the mix's Table 2 values (and the restraint when on).
+    #[default]
+    Vgm,
+    /// The Bingham baseline ([`super::mix::Mix::bingham`]); the restraint does not apply.
+    Bingham,
+}
+
+fn default_h() -> Real {
+    1.3
+}
+fn yes() -> bool {
+    true
+}
+
+/// Everything that determines a run. Serialised (JSON) it is the key of the caches.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ConcreteCase {
+    pub test: TestSpec,
+    pub mix: NamedMix,
+    #[serde(default)]
+    pub material: Material,
+    /// Boundary restraint on (the paper's "b") or off ("nb").
+    pub restraint: bool,
+    /// Wall slip (spec section 4) with the mix's tau_sy, eta_s; off = no-slip walls.
+    #[serde(default = "yes")]
+    pub wall_slip: bool,
+    /// Particle spacing, m.
+    pub dx_m: Real,
+    #[serde(default = "default_h")]
+    pub h_over_dx: Real,
+    /// Viscosity solver tolerance (default: the solver's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscosity_tolerance: Option<Real>,
+}
+
+/// What a case run gives back, on the output grid (every 0.1 s from the gate opening).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Outcome {
+    pub test: String,
+    /// Time since the gate opened, s.
+    pub time_s: Vec<Real>,
+    /// V-funnel: mass out of the outlet, kg.
+    pub outflow_mass_kg: Vec<Real>,
+    /// L-box: particles past the first bar row.
+    pub n_pass: Vec<Real>,
+    /// L-box: flow front in the trough, m beyond the gate.
+    pub front_m: Vec<Real>,
+    /// L-box: particles stopped between the gate and the first row.
+    pub stopped: Vec<Real>,
+    /// Mass of material at the start, kg.
+    pub fill_mass_kg: Real,
+    /// V-funnel: the time the last particle left, s (None if it did not empty).
+    pub outflow_time_s: Option<Real>,
+    /// Why the run stopped: "end_time", "fluid_gone", "kinetic_energy", "fluid_fraction".
+    pub stop: String,
+    pub fluid_particles: usize,
+    pub boundary_particles: usize,
+    pub steps: u64,
+    pub wall_s: f64,
+}
+
+impl Outcome {
+    /// Linear interpolation of `values` at time `t` (clamped to the last value after the end:
+    /// a finished V-funnel stays empty).
+    pub fn at(&self, values: &[Real], t: Real) -> Real {
+        interp(&self.time_s, values, t)
+    }
+}
+
+/// Linear interpolation in a table sorted by `x`, clamped at both ends.
+pub fn interp(x: &[Real], y: &[Real], t: Real) -> Real {
+    if x.is_empty() {
+        return Real::NAN;
+    }
+    if t <= x[0] {
+        return y[0];
+    }
+    let k = x.partition_point(|&v| v <= t);
+    if k >= x.len() {
+        return y[x.len() - 1];
+    }
+    let (x0, x1, y0, y1) = (x[k - 1], x[k], y[k - 1], y[k]);
+    if x1 == x0 {
+        y1
+    } else {
+        y0 + (y1 - y0) * (t - x0) / (x1 - x0)
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ConcreteError {
+    #[error("{0}")]
+    Geometry(#[from] GeometryError),
+    #[error(transparent)]
+    Case(#[from] CaseError),
+}
+
+impl ConcreteCase {
+    /// A case with the preset geometry of `test` ("vfunnel", "efnarc", "lbox").
+    pub fn new(test: TestSpec, mix: NamedMix, restraint: bool, dx_m: Real) -> ConcreteCase {
+        ConcreteCase {
+            test,
+            mix,
+            material: Material::Vgm,
+            restraint,
+            wall_slip: true,
+            dx_m,
+            h_over_dx: default_h(),
+            viscosity_tolerance: None,
+        }
+    }
+
+    /// The same case with the restraint switched.
+    pub fn with_restraint(&self, on: bool) -> ConcreteCase {
+        ConcreteCase {
+            restraint: on,
+            ..self.clone()
+        }
+    }
+
+    /// A stable hex key of everything that determines the result: the case and calib's
+    /// version and commit (blake3 of its JSON).
+    pub fn key(&self) -> String {
+        let (v, c) = crate::output::version();
+        let json = serde_json::to_string(self).expect("cases serialise");
+        let mut h = blake3::Hasher::new();
+        h.update(b"calib case v1\n");
+        h.update(v.as_bytes());
+        h.update(b"\n");
+        h.update(c.as_bytes());
+        h.update(b"\n");
+        h.update(json.as_bytes());
+        h.finalize().to_hex().to_string()
+    }
+
+    /// The scene this case runs: geometry at dx, the mix's density, rheology and wall slip.
+    pub fn scene(&self) -> Result<SceneSpec, ConcreteError> {
+        self.test.validate()?;
+        if !(self.dx_m.is_finite() && self.dx_m > 0.0) {
+            return Err(GeometryError {
+                key: "dx_m".into(),
+                message: format!("= {}: expected a finite value > 0", self.dx_m),
+            }
+            .into());
+        }
+        let m = &self.mix.mix;
+        let (text, zones) = match &self.test {
+            TestSpec::Vfunnel(v) => (v.scene_toml(self.dx_m, self.h_over_dx), v.restraint_zone()),
+            TestSpec::Lbox(l) => {
+                let lay = l.layout()?;
+                (
+                    l.scene_toml(self.dx_m, self.h_over_dx, &lay),
+                    l.restraint_zone(&lay),
+                )
+            }
+        };
+        let origin = format!(
+            "{} ({}, restraint {})",
+            self.test.kind(),
+            self.mix.name,
+            if self.restraint { "on" } else { "off" }
+        );
+        let mut s = parse_scene(&text, &origin);
+        s.fluid.density_kg_m3 = m.density();
+        s.rheology = match self.material {
+            Material::Vgm => RheologyConfig::Vgm(VgmParams {
+                restraint: self.restraint.then(|| Restraint {
+                    enabled: true,
+                    a_pa: m.restraint.a_pa,
+                    b_pa: m.restraint.b_pa,
+                    strain_limit: m.restraint.strain_limit,
+                    zones,
+                }),
+                ..m.vgm.clone()
+            }),
+            Material::Bingham => {
+                let b = m.bingham();
+                RheologyConfig::Bingham {
+                    yield_stress_pa: b.yield_stress_pa,
+                    plastic_viscosity_pa_s: b.plastic_viscosity_pa_s,
+                    regularisation: Regularisation::default(),
+                }
+            }
+        };
+        s.wall_slip = self.wall_slip.then(|| m.wall_slip.clone());
+        if let Some(t) = self.viscosity_tolerance {
+            s.solver.viscosity_tolerance = Some(t);
+        }
+        s.validate().map_err(CaseError::from)?;
+        Ok(s)
+    }
+
+    /// Runs the case.
+    pub fn run(&self, hooks: Hooks<'_>) -> Result<Outcome, ConcreteError> {
+        let scene = self.scene()?;
+        let curves = simulate(&scene, hooks)?;
+        Ok(self.outcome(&curves))
+    }
+
+    /// The outcome of a finished run of [`ConcreteCase::scene`].
+    pub fn outcome(&self, curves: &Curves) -> Outcome {
+        let samples: Vec<_> = curves.samples.iter().filter(|s| s.time >= -1e-9).collect();
+        let col = |k: usize| -> Vec<Real> {
+            samples
+                .iter()
+                .map(|s| s.probes.get(k).copied().unwrap_or(0.0))
+                .collect()
+        };
+        let is_lbox = matches!(self.test, TestSpec::Lbox(_));
+        let fill = curves.fluid_particles as Real * curves.particle_mass_kg;
+        let stop = match curves.stop {
+            StopReason::EndTime => "end_time",
+            StopReason::FluidGone => "fluid_gone",
+            StopReason::KineticEnergy => "kinetic_energy",
+            StopReason::FluidFraction => "fluid_fraction",
+        };
+        let time_s: Vec<Real> = samples.iter().map(|s| s.time.max(0.0)).collect();
+        let outflow_time_s = (curves.stop == StopReason::FluidGone)
+            .then(|| time_s.last().copied())
+            .flatten();
+        Outcome {
+            test: self.test.kind().to_string(),
+            outflow_mass_kg: samples.iter().map(|s| s.outflow_mass).collect(),
+            n_pass: if is_lbox { col(0) } else { vec![] },
+            front_m: if is_lbox { col(1) } else { vec![] },
+            stopped: if is_lbox { col(2) } else { vec![] },
+            time_s,
+            fill_mass_kg: fill,
+            outflow_time_s,
+            stop: stop.to_string(),
+            fluid_particles: curves.fluid_particles,
+            boundary_particles: curves.boundary_particles,
+            steps: curves.counters.steps,
+            wall_s: curves.wall_s,
+        }
+    }
+}
