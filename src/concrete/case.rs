@@ -232,7 +232,11 @@ impl ConcreteCase {
             StopReason::KineticEnergy => "kinetic_energy",
             StopReason::FluidFraction => "fluid_fraction",
         };
-        let time_s: Vec<Real> = samples.iter().map(|s| s.time.max(0.0)).collect();
+        // output times are k * interval; rounding to 1e-9 s writes 0.3, not 0.30000000000000004
+        let time_s: Vec<Real> = samples
+            .iter()
+            .map(|s| (s.time.max(0.0) * 1e9).round() / 1e9)
+            .collect();
         let outflow_time_s = (curves.stop == StopReason::FluidGone)
             .then(|| time_s.last().copied())
             .flatten();
