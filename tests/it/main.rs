@@ -3,10 +3,12 @@
 
 mod cli;
 mod collapse;
+mod concrete;
 mod determinism;
 mod hydrostatic;
 mod outlet;
 mod poiseuille;
+mod wall_slip;
 
 use calib::scene::{self, SceneSpec};
 use calib::sph::{Real, World};

@@ -1,0 +1,99 @@
+//! The paper's two tests at coarse resolution (spec sections 6-7): the V-funnel empties with
+//! mass conserved, restraint slows series 2 no more than the paper shows, series 1 is faster;
+//! in the L-box the restraint holds particles back (Delta N >= 0) and 3 columns pass fewer
+//! particles than 2.
+
+use calib::case::Hooks;
+use calib::concrete::{ConcreteCase, MixBook, Outcome, TestSpec};
+
+fn vfunnel(mix: &str, restraint: bool) -> Outcome {
+    let m = MixBook::shipped().get(mix).unwrap();
+    let case = ConcreteCase::new(TestSpec::preset("jsce").unwrap(), m, restraint, 0.015);
+    case.run(Hooks::default()).expect("V-funnel runs")
+}
+
+fn lbox(columns: u32, restraint: bool, dx: f64) -> Outcome {
+    let m = MixBook::shipped().get("series2").unwrap();
+    let mut t = TestSpec::preset("lbox").unwrap();
+    if let TestSpec::Lbox(l) = &mut t {
+        l.bars.columns = Some(columns);
+        l.end_time_s = 2.0;
+    }
+    ConcreteCase::new(t, m, restraint, dx)
+        .run(Hooks::default())
+        .expect("L-box runs")
+}
+
+#[test]
+fn vfunnel_drains_conserves_mass_and_orders_the_series() {
+    let s2b = vfunnel("series2", true);
+    let s2nb = vfunnel("series2", false);
+    let s1b = vfunnel("series1", true);
+    for (name, o) in [
+        ("series2 b", &s2b),
+        ("series2 nb", &s2nb),
+        ("series1 b", &s1b),
+    ] {
+        eprintln!(
+            "{name}: {} particles, outflow time {:?} s, {} steps, {:.1} s wall",
+            o.fluid_particles, o.outflow_time_s, o.steps, o.wall_s
+        );
+        assert_eq!(o.stop, "fluid_gone", "{name} did not empty");
+        // mass conserved to the particle: everything that left was weighed
+        let m = o.fill_mass_kg / o.fluid_particles as f64;
+        let out = *o.outflow_mass_kg.last().unwrap();
+        assert!(
+            ((out - o.fill_mass_kg) / m).abs() < 1e-6,
+            "{name}: {out} kg out of {} kg",
+            o.fill_mass_kg
+        );
+        assert!(o.outflow_mass_kg.windows(2).all(|w| w[1] >= w[0]));
+    }
+    // with restraint never ahead of without by more than 2 % of the sample mass
+    let mut worst = f64::NEG_INFINITY;
+    for (k, &t) in s2b.time_s.iter().enumerate() {
+        let ahead = s2b.outflow_mass_kg[k] - s2nb.at(&s2nb.outflow_mass_kg, t);
+        worst = worst.max(ahead / s2b.fill_mass_kg);
+    }
+    eprintln!(
+        "series2: b ahead of nb by at most {:.2} % of the mass",
+        100.0 * worst
+    );
+    assert!(worst <= 0.02);
+    // series 1 drains faster than series 2
+    assert!(s1b.outflow_time_s.unwrap() < s2b.outflow_time_s.unwrap());
+}
+
+#[test]
+fn lbox_restraint_holds_back_and_three_columns_pass_fewer() {
+    let dx = 0.02;
+    let b2 = lbox(2, true, dx);
+    let nb2 = lbox(2, false, dx);
+    let b3 = lbox(3, true, dx);
+    let dn: Vec<f64> = nb2
+        .n_pass
+        .iter()
+        .zip(&b2.n_pass)
+        .map(|(a, b)| a - b)
+        .collect();
+    eprintln!("2 columns: Delta N(t) = {dn:?}");
+    eprintln!("N_pass 2 columns (b) = {:?}", b2.n_pass);
+    eprintln!("N_pass 3 columns (b) = {:?}", b3.n_pass);
+    eprintln!(
+        "wall: {:.1} s, {:.1} s, {:.1} s",
+        b2.wall_s, nb2.wall_s, b3.wall_s
+    );
+    assert!(dn.iter().all(|&d| d >= 0.0), "Delta N < 0: {dn:?}");
+    // fewer particles pass 3 columns than 2 at the same time, once any pass
+    for k in 0..b2.time_s.len() {
+        if b2.n_pass[k] > 0.0 {
+            assert!(
+                b3.n_pass[k] < b2.n_pass[k],
+                "t = {}: {} through 3 columns, {} through 2",
+                b2.time_s[k],
+                b3.n_pass[k],
+                b2.n_pass[k]
+            );
+        }
+    }
+}
