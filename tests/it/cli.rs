@@ -101,3 +101,76 @@ fn diverging_run_exits_3_naming_time_particle_quantity() {
     );
     assert!(!out.join("timeseries.csv").exists());
 }
+
+/// `calib sim vfunnel|lbox ARGS` in a temporary folder: (exit code, stderr, out folder).
+fn concrete(args: &[&str], files: &[(&str, &str)]) -> (i32, String, bool) {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, text) in files {
+        std::fs::write(dir.path().join(name), text).unwrap();
+    }
+    let out = dir.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_calib"))
+        .current_dir(dir.path())
+        .arg("sim")
+        .args(args)
+        .args(["--quiet", "--out", out.to_str().unwrap()])
+        .output()
+        .expect("calib runs");
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        out.exists(),
+    )
+}
+
+const MIXES: &str = include_str!("../../data/mixes.toml");
+
+#[test]
+fn bad_mix_values_name_the_mix_and_key() {
+    for (from, to, needle) in [
+        (
+            "contact_angle_rad = 0.27",
+            "contact_angle_rad = 1.6",
+            "mix \"series2\": vgm.contact_angle_rad",
+        ),
+        (
+            "viscosity_pa_s = 600.0",
+            "viscosity_pa_s = -600.0",
+            "mix \"series2\": vgm.viscosity_pa_s",
+        ),
+        ("time_dependence = 0.3\n", "\n", "time_dependence"),
+    ] {
+        let text = MIXES.replacen(from, to, 1);
+        let (code, err, wrote) = concrete(
+            &["vfunnel", "--mix", "series2", "--restraint", "on", "--mixes", "m.toml"],
+            &[("m.toml", &text)],
+        );
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("m.toml") && err.contains(needle), "{err}");
+        assert!(!wrote);
+    }
+    let (code, err, _) = concrete(&["vfunnel", "--mix", "series9", "--restraint", "on"], &[]);
+    assert_eq!(code, 2);
+    assert!(err.contains("series9") && err.contains("series1, series2"), "{err}");
+}
+
+#[test]
+fn impossible_bars_and_missing_options_are_bad_input() {
+    let (code, err, wrote) = concrete(&["lbox", "--columns", "20", "--restraint", "on"], &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("bars.columns") && err.contains("do not fit"), "{err}");
+    assert!(!wrote);
+    let (code, err, _) = concrete(&["lbox", "--gap", "0.3", "--restraint", "on"], &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("bars.gap_m"), "{err}");
+    let (code, err, _) = concrete(&["vfunnel", "--mix", "series1"], &[]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--restraint"), "{err}");
+    let geo = include_str!("../../studies/geometry/lbox.toml").replace("rows = 3", "rows = 3\nrowz = 1");
+    let (code, err, _) = concrete(
+        &["lbox", "--geometry", "g.toml", "--restraint", "off"],
+        &[("g.toml", &geo)],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("g.toml") && err.contains("rowz"), "{err}");
+}
