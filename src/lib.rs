@@ -9,6 +9,7 @@ pub mod case;
 pub mod cli;
 pub mod concrete;
 pub mod output;
+pub mod report;
 pub mod rheology;
 pub mod scene;
 pub mod sph;

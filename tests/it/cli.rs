@@ -142,7 +142,15 @@ fn bad_mix_values_name_the_mix_and_key() {
     ] {
         let text = MIXES.replacen(from, to, 1);
         let (code, err, wrote) = concrete(
-            &["vfunnel", "--mix", "series2", "--restraint", "on", "--mixes", "m.toml"],
+            &[
+                "vfunnel",
+                "--mix",
+                "series2",
+                "--restraint",
+                "on",
+                "--mixes",
+                "m.toml",
+            ],
             &[("m.toml", &text)],
         );
         assert_eq!(code, 2, "{err}");
@@ -151,14 +159,20 @@ fn bad_mix_values_name_the_mix_and_key() {
     }
     let (code, err, _) = concrete(&["vfunnel", "--mix", "series9", "--restraint", "on"], &[]);
     assert_eq!(code, 2);
-    assert!(err.contains("series9") && err.contains("series1, series2"), "{err}");
+    assert!(
+        err.contains("series9") && err.contains("series1, series2"),
+        "{err}"
+    );
 }
 
 #[test]
 fn impossible_bars_and_missing_options_are_bad_input() {
     let (code, err, wrote) = concrete(&["lbox", "--columns", "20", "--restraint", "on"], &[]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("bars.columns") && err.contains("do not fit"), "{err}");
+    assert!(
+        err.contains("bars.columns") && err.contains("do not fit"),
+        "{err}"
+    );
     assert!(!wrote);
     let (code, err, _) = concrete(&["lbox", "--gap", "0.3", "--restraint", "on"], &[]);
     assert_eq!(code, 2, "{err}");
@@ -166,7 +180,8 @@ fn impossible_bars_and_missing_options_are_bad_input() {
     let (code, err, _) = concrete(&["vfunnel", "--mix", "series1"], &[]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--restraint"), "{err}");
-    let geo = include_str!("../../studies/geometry/lbox.toml").replace("rows = 3", "rows = 3\nrowz = 1");
+    let geo =
+        include_str!("../../studies/geometry/lbox.toml").replace("rows = 3", "rows = 3\nrowz = 1");
     let (code, err, _) = concrete(
         &["lbox", "--geometry", "g.toml", "--restraint", "off"],
         &[("g.toml", &geo)],

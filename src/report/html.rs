@@ -1,0 +1,191 @@
+//! index.html: one self-contained file (inline SVG and CSS, no scripts, no network).
+
+use super::plot::{heat_map, line_chart, Line};
+use super::{fmt_opt, Report};
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The whole page.
+pub fn render(r: &Report) -> String {
+    let p = &r.provenance;
+    let inp = &r.inputs;
+    let passed = r.checks.iter().filter(|c| c.pass).count();
+    let mut body = String::new();
+    body += &format!(
+        "<h1>calib reproduction report: Li et al. (2019)</h1>\n<p class=\"prov\">Profile <b>{}</b> \
+         (dx = {} m) &middot; calib {} (commit {}) &middot; {} &middot; {} &middot; {} threads \
+         &middot; {:.0} s in all</p>\n<p class=\"score\">{passed} of {} checks reproduce the \
+         paper.</p>\n",
+        esc(&p.profile),
+        inp.dx_m,
+        esc(&p.calib_version),
+        esc(&p.git_commit),
+        esc(&p.date_utc),
+        esc(&p.machine),
+        p.threads,
+        p.total_wall_s,
+        r.checks.len()
+    );
+    // checks
+    body += "<h2>Checks</h2>\n<table><tr><th>claim</th><th>measured</th><th>paper</th>\
+             <th>tolerance</th><th>result</th></tr>\n";
+    for c in &r.checks {
+        body += &format!(
+            "<tr class=\"{}\"><td>{}</td><td>{} {}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            if c.pass { "pass" } else { "fail" },
+            esc(&c.claim),
+            fmt_opt(c.measured),
+            esc(&c.unit),
+            esc(&c.paper),
+            esc(&c.tolerance),
+            if c.pass { "pass" } else { "FAIL" }
+        );
+    }
+    body += "</table>\n";
+    // V-funnel
+    body += "<h2>V-funnel: outflow mass against time (Fig. 9)</h2>\n<div class=\"row\">\n";
+    for s in &inp.vfunnel {
+        let lines = [
+            Line {
+                label: "data",
+                points: s.data.points(),
+                colour: 0,
+                markers: true,
+                dashed: false,
+            },
+            Line {
+                label: "b (with restraint, fitted a, b)",
+                points: s.b.points(),
+                colour: 1,
+                markers: false,
+                dashed: false,
+            },
+            Line {
+                label: "nb (without restraint)",
+                points: s.nb.points(),
+                colour: 2,
+                markers: false,
+                dashed: true,
+            },
+        ];
+        body += &format!(
+            "<figure>{}<figcaption>{}: {}</figcaption></figure>\n",
+            line_chart(
+                &format!("V-funnel, {}", s.mix),
+                "time since opening [s]",
+                "outflow mass [kg]",
+                &lines
+            ),
+            esc(&s.mix),
+            esc(&s.data_source)
+        );
+    }
+    body += "</div>\n";
+    // fits
+    if inp.vfunnel.iter().any(|s| s.fit.is_some()) {
+        body += "<h2>Fitted restraint parameters</h2>\n<table><tr><th>mix</th><th>a [Pa]</th>\
+                 <th>b [Pa]</th><th>corr(a, b)</th><th>Table 2 a, b [Pa]</th><th>RMS residual \
+                 [kg]</th><th>evaluations</th><th>identifiability</th></tr>\n";
+        for s in &inp.vfunnel {
+            if let Some(f) = &s.fit {
+                let pm = |v: f64, se: Option<f64>| match se {
+                    Some(e) => format!("{v:.0} &plusmn; {e:.0}"),
+                    None => format!("{v:.0} (no SE)"),
+                };
+                body += &format!(
+                    "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}, {}</td><td>{:.4}</td>\
+                     <td>{}</td><td>{}</td></tr>\n",
+                    esc(&s.mix),
+                    pm(f.a_pa, f.se_a_pa),
+                    pm(f.b_pa, f.se_b_pa),
+                    fmt_opt(f.correlation),
+                    f.table_a_pa,
+                    f.table_b_pa,
+                    f.cost_kg,
+                    f.evaluations,
+                    esc(&f.identifiability)
+                );
+            }
+        }
+        body += "</table>\n";
+    }
+    // L-box
+    if !inp.lbox.is_empty() {
+        body += "<h2>L-box: Delta N(t) = N<sub>pass,nb</sub> - N<sub>pass,b</sub> (Figs. 14-15)</h2>\n<div class=\"row\">\n";
+        let mut mixes: Vec<&str> = inp.lbox.iter().map(|s| s.mix.as_str()).collect();
+        mixes.dedup();
+        for m in mixes {
+            let lines: Vec<Line<'_>> = inp
+                .lbox
+                .iter()
+                .filter(|s| s.mix == m)
+                .enumerate()
+                .map(|(k, s)| Line {
+                    label: if s.columns == 2 {
+                        "2 columns"
+                    } else if s.columns == 3 {
+                        "3 columns"
+                    } else {
+                        "other columns"
+                    },
+                    points: s.delta_n.points(),
+                    colour: 1 + k,
+                    markers: false,
+                    dashed: false,
+                })
+                .collect();
+            body += &format!(
+                "<figure>{}<figcaption>{} ({} particles; the paper used 12,980)</figcaption></figure>\n",
+                line_chart(
+                    &format!("L-box Delta N, {m}"),
+                    "time since opening [s]",
+                    "Delta N [particles]",
+                    &lines
+                ),
+                esc(m),
+                inp.lbox.iter().find(|s| s.mix == m).map_or(0, |s| s.fluid_particles)
+            );
+        }
+        body += "</div>\n";
+    }
+    if let Some(h) = &inp.heat_map {
+        body += &format!(
+            "<h2>Max Delta N over theta_f and phi ({})</h2>\n<figure>{}</figure>\n",
+            esc(&h.mix),
+            heat_map(
+                "max Delta N [particles]",
+                "theta_f [rad]",
+                "phi [rad]",
+                &h.theta_f_rad,
+                &h.phi_rad,
+                &h.max_delta_n
+            )
+        );
+    }
+    body += "<h2>Stages</h2>\n<table><tr><th>stage</th><th>wall [s]</th><th>status</th></tr>\n";
+    for s in &inp.stages {
+        body += &format!(
+            "<tr><td>{}</td><td>{:.1}</td><td>{}</td></tr>\n",
+            esc(&s.name),
+            s.wall_s,
+            esc(&s.status)
+        );
+    }
+    body += "</table>\n";
+    format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <title>calib report ({})</title>\n<style>\nbody{{font-family:sans-serif;margin:2em;\
+         max-width:1400px;color:#111}}\ntable{{border-collapse:collapse;margin:1em 0}}\n\
+         td,th{{border:1px solid #aaa;padding:4px 8px;text-align:left;font-size:14px}}\n\
+         tr.pass td:last-child{{background:#d8f0d8}}\ntr.fail td:last-child{{background:#f6d0d0}}\n\
+         .row{{display:flex;flex-wrap:wrap;gap:1em}}\nfigure{{margin:0}}\n\
+         figcaption{{font-size:13px;max-width:640px}}\n.score{{font-size:18px}}\n\
+         .prov{{color:#444}}\n</style></head>\n<body>\n{body}</body></html>\n",
+        esc(&p.profile)
+    )
+}

@@ -1,0 +1,246 @@
+//! SVG plots for the report (plotters' SVG backend: text stays `<text>`, so no font files are
+//! needed and the browser renders the labels).
+
+use plotters::prelude::*;
+
+/// One line of a line chart.
+pub struct Line<'a> {
+    pub label: &'a str,
+    pub points: Vec<(f64, f64)>,
+    /// Colour index into the palette.
+    pub colour: usize,
+    /// Markers instead of a line (measured data).
+    pub markers: bool,
+    pub dashed: bool,
+}
+
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(0, 0, 0),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 114, 178),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+];
+
+fn range(lines: &[Line<'_>], axis: usize) -> (f64, f64) {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for l in lines {
+        for p in &l.points {
+            let v = if axis == 0 { p.0 } else { p.1 };
+            if v.is_finite() {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let lo = lo.min(0.0);
+    let hi = if hi > lo { hi } else { lo + 1.0 };
+    (lo, hi + 0.05 * (hi - lo))
+}
+
+/// A line chart as an SVG string (640 x 400).
+pub fn line_chart(title: &str, x_label: &str, y_label: &str, lines: &[Line<'_>]) -> String {
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (640, 400)).into_drawing_area();
+        let _ = draw_lines(&root, title, x_label, y_label, lines);
+        let _ = root.present();
+    }
+    buf
+}
+
+fn draw_lines<'b>(
+    root: &'b DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    lines: &[Line<'_>],
+) -> Result<(), Box<dyn std::error::Error + 'b>> {
+    root.fill(&WHITE)?;
+    let (x0, x1) = range(lines, 0);
+    let (y0, y1) = range(lines, 1);
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(42)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    for l in lines {
+        let c = PALETTE[l.colour % PALETTE.len()];
+        if l.markers {
+            chart
+                .draw_series(l.points.iter().map(|&p| Circle::new(p, 4, c.filled())))?
+                .label(l.label)
+                .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
+        } else if l.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    l.points.iter().copied(),
+                    6,
+                    4,
+                    c.stroke_width(2),
+                ))?
+                .label(l.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+        } else {
+            chart
+                .draw_series(LineSeries::new(l.points.iter().copied(), c.stroke_width(2)))?
+                .label(l.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font(("sans-serif", 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
+/// A heat map of `values[i][j]` over `x[i]` (columns) and `y[j]` (rows), cells labelled with
+/// their value; missing cells grey.
+pub fn heat_map(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    x: &[f64],
+    y: &[f64],
+    values: &[Vec<Option<f64>>],
+) -> String {
+    let mut buf = String::new();
+    {
+        let root = SVGBackend::with_string(&mut buf, (640, 440)).into_drawing_area();
+        let _ = draw_heat(&root, title, x_label, y_label, x, y, values);
+        let _ = root.present();
+    }
+    buf
+}
+
+fn draw_heat<'b>(
+    root: &'b DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    x: &[f64],
+    y: &[f64],
+    values: &[Vec<Option<f64>>],
+) -> Result<(), Box<dyn std::error::Error + 'b>> {
+    root.fill(&WHITE)?;
+    let (nx, ny) = (x.len().max(1), y.len().max(1));
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(42)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)?;
+    let xl: Vec<String> = x.iter().map(|v| format!("{v:.3}")).collect();
+    let yl: Vec<String> = y.iter().map(|v| format!("{v:.3}")).collect();
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .x_labels(nx * 2 + 1)
+        .y_labels(ny * 2 + 1)
+        .x_label_formatter(&|v| label_at(*v, &xl))
+        .y_label_formatter(&|v| label_at(*v, &yl))
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    let finite: Vec<f64> = values.iter().flatten().flatten().copied().collect();
+    let lo = finite.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    for (i, col) in values.iter().enumerate() {
+        for (j, v) in col.iter().enumerate() {
+            let (fill, text) = match v {
+                Some(v) => {
+                    let t = if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
+                    // white -> orange-red
+                    let c = RGBColor(255, (255.0 - 160.0 * t) as u8, (255.0 - 230.0 * t) as u8);
+                    (c, format!("{v:.0}"))
+                }
+                None => (RGBColor(200, 200, 200), "failed".to_string()),
+            };
+            let (x0, y0) = (i as f64, j as f64);
+            chart.draw_series(std::iter::once(Rectangle::new(
+                [(x0, y0), (x0 + 1.0, y0 + 1.0)],
+                fill.filled(),
+            )))?;
+            chart.draw_series(std::iter::once(Text::new(
+                text,
+                (x0 + 0.4, y0 + 0.55),
+                ("sans-serif", 14),
+            )))?;
+        }
+    }
+    Ok(())
+}
+
+/// The label of the cell whose centre is at `v` (cells are [k, k+1)).
+fn label_at(v: f64, labels: &[String]) -> String {
+    let k = v - 0.5;
+    if (k - k.round()).abs() < 1e-6 && k >= -1e-6 {
+        labels.get(k.round() as usize).cloned().unwrap_or_default()
+    } else {
+        String::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn charts_have_axes_labels_and_legends() {
+        let s = line_chart(
+            "Outflow",
+            "time [s]",
+            "mass [kg]",
+            &[
+                Line {
+                    label: "data",
+                    points: vec![(0.0, 0.0), (0.5, 1.0), (1.0, 3.0)],
+                    colour: 0,
+                    markers: true,
+                    dashed: false,
+                },
+                Line {
+                    label: "b",
+                    points: vec![(0.0, 0.0), (1.0, 2.5)],
+                    colour: 1,
+                    markers: false,
+                    dashed: false,
+                },
+            ],
+        );
+        assert!(s.starts_with("<svg"));
+        for t in ["Outflow", "time [s]", "mass [kg]", "data", ">\nb\n<"] {
+            assert!(s.contains(t), "{t} missing");
+        }
+        let h = heat_map(
+            "max dN",
+            "theta_f [rad]",
+            "phi [rad]",
+            &[0.2, 0.3],
+            &[0.1, 0.2],
+            &[vec![Some(1.0), Some(2.0)], vec![None, Some(4.0)]],
+        );
+        assert!(h.contains("failed") && h.contains("theta_f [rad]") && h.contains("0.300"));
+    }
+}
