@@ -19,7 +19,7 @@
 use crate::sph::kernel::CubicSpline;
 use crate::sph::neighbors::PairList;
 use crate::sph::setup::WallLaw;
-use crate::sph::{Real, Sym3, Vec3};
+use crate::sph::{Real, Vec3};
 use rayon::prelude::*;
 
 /// ell = sum_{k >= 0} omega((k + 1/2) dx) dx for a fluid lattice of spacing `dx` over a plane
@@ -72,11 +72,28 @@ pub struct SlipInputs<'a> {
     pub dt: Real,
     /// [`wall_weight_length`], m.
     pub ell: Real,
+    /// Positions, m, and the scene's exact distance field with the time (for exact normals;
+    /// without one the normal is the kernel-weighted direction away from the wall particles).
+    pub position: &'a [Vec3],
+    pub distance: Option<&'a dyn crate::sph::DistanceField>,
+    pub time: Real,
+    /// Particle spacing, m (the finite-difference step of the normal is 1e-3 of it).
+    pub spacing: Real,
 }
 
-/// Fills `out[i]` with dt a_i c_i (I - n n^T) (zero for particles without wall neighbours).
-/// Returns nothing for [`WallLaw::NoSlip`] (leaves `out` empty).
-pub fn drag_blocks(inp: &SlipInputs<'_>, law: &WallLaw, out: &mut Vec<Sym3>) {
+/// A particle's wall normal (zero without wall neighbours) and tangential drag dt a_i c_i, kg.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SlipBlock {
+    pub normal: Vec3,
+    pub drag: Real,
+    /// Whether the predicted velocity points into the wall (v* . n < 0): then the no-slip
+    /// term's normal-normal part resists it.
+    pub approaching: bool,
+}
+
+/// Fills `out[i]` with the particle's wall normal and drag (zero for particles without wall
+/// neighbours). Leaves `out` empty for [`WallLaw::NoSlip`].
+pub fn drag_blocks(inp: &SlipInputs<'_>, law: &WallLaw, out: &mut Vec<SlipBlock>) {
     let WallLaw::YieldSlip {
         yield_stress_pa: tau_sy,
         viscosity_pa_s_per_m: eta_s,
@@ -87,7 +104,7 @@ pub fn drag_blocks(inp: &SlipInputs<'_>, law: &WallLaw, out: &mut Vec<Sym3>) {
         return;
     };
     let n = inp.velocity.len();
-    out.resize(n, Sym3::default());
+    out.resize(n, SlipBlock::default());
     out.par_chunks_mut(crate::sph::reduce::CHUNK)
         .zip(inp.boundary.chunks.par_iter())
         .enumerate()
@@ -97,7 +114,7 @@ pub fn drag_blocks(inp: &SlipInputs<'_>, law: &WallLaw, out: &mut Vec<Sym3>) {
                 let i = base + l;
                 let nb = bc.nbrs(l);
                 if nb.is_empty() {
-                    *slot = Sym3::default();
+                    *slot = SlipBlock::default();
                     continue;
                 }
                 let mut omega = 0.0;
@@ -108,24 +125,35 @@ pub fn drag_blocks(inp: &SlipInputs<'_>, law: &WallLaw, out: &mut Vec<Sym3>) {
                     omega += vb * inp.kernel.w(x.norm());
                     nrm += x * (-nb.gf[k] * vb);
                 }
+                // exact normal: the gradient of the distance field (central differences)
+                if let Some(df) = inp.distance {
+                    let (x, e, t) = (inp.position[i], 1e-3 * inp.spacing, inp.time);
+                    let g = Vec3::new(
+                        df.distance(x + Vec3::new(e, 0.0, 0.0), t)
+                            - df.distance(x - Vec3::new(e, 0.0, 0.0), t),
+                        df.distance(x + Vec3::new(0.0, e, 0.0), t)
+                            - df.distance(x - Vec3::new(0.0, e, 0.0), t),
+                        df.distance(x + Vec3::new(0.0, 0.0, e), t)
+                            - df.distance(x - Vec3::new(0.0, 0.0, e), t),
+                    );
+                    if g.norm2() > 0.0 && g.is_finite() {
+                        nrm = g;
+                    }
+                }
                 let len = nrm.norm();
                 if !(len > 0.0) || !(omega > 0.0) {
-                    *slot = Sym3::default();
+                    *slot = SlipBlock::default();
                     continue;
                 }
                 let nv = nrm * (1.0 / len);
                 let v = inp.velocity[i];
                 let vt = v - nv * v.dot(nv);
                 let area = omega * inp.mass / inp.density[i] / inp.ell;
-                let coef = inp.dt * area * (eta_s + tau_sy / vt.norm().max(v_c));
-                *slot = Sym3([
-                    coef * (1.0 - nv[0] * nv[0]),
-                    coef * (1.0 - nv[1] * nv[1]),
-                    coef * (1.0 - nv[2] * nv[2]),
-                    -coef * nv[0] * nv[1],
-                    -coef * nv[0] * nv[2],
-                    -coef * nv[1] * nv[2],
-                ]);
+                *slot = SlipBlock {
+                    normal: nv,
+                    drag: inp.dt * area * (eta_s + tau_sy / vt.norm().max(v_c)),
+                    approaching: v.dot(nv) < 0.0,
+                };
             }
         });
 }

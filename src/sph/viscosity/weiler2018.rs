@@ -14,6 +14,7 @@
 //! [Akinci2012] volumes) add 2 k_ib x_ib (x_ib . v_i), mu_b = boundary_factor * mu_i (mirror velocity, below).
 //! The initial guess is warm-started with last step's correction v - v* [Weiler2018, Sec. 4.3].
 
+use super::wall_slip::SlipBlock;
 use crate::sph::neighbors::PairList;
 use crate::sph::reduce::{self, CHUNK};
 use crate::sph::setup::ViscosityParams;
@@ -30,7 +31,8 @@ const WALL_MIRROR: Real = 2.0;
 #[derive(Default)]
 pub struct Weiler2018 {
     kf: Vec<Vec<Real>>,
-    kb: Vec<Vec<Real>>,
+    /// Per particle, the wall block of the system (no-slip: sum of the mirrored pair terms).
+    wall: Vec<Sym3>,
     precond: Vec<Sym3>,
     rhs: Vec<Vec3>,
     r: Vec<Vec3>,
@@ -105,9 +107,10 @@ pub struct ViscousSystem<'a> {
     pub dt: Real,
     /// Multiplier of the operator from [`lattice_correction`] (1 = plain [Weiler2018]).
     pub correction: Real,
-    /// Wall-slip drag blocks per particle ([`super::wall_slip::drag_blocks`]); empty for
-    /// no-slip walls. When given, they replace the mirrored viscous wall term.
-    pub wall_drag: &'a [Sym3],
+    /// Wall-slip blocks per particle ([`super::wall_slip::drag_blocks`]); empty for no-slip
+    /// walls. Where given, the wall block keeps the no-slip term's normal-normal part (so the
+    /// wall still resists motion into it) and replaces its tangential part by the slip drag.
+    pub wall_drag: &'a [SlipBlock],
 }
 
 #[inline(always)]
@@ -135,7 +138,6 @@ impl Weiler2018 {
         let c = 10.0 * sys.dt * sys.correction; // 2(d+2) dt, lattice-corrected
         let nchunks = n.div_ceil(CHUNK);
         self.kf.resize_with(nchunks, Vec::new);
-        self.kb.resize_with(nchunks, Vec::new);
         for buf in [
             &mut self.rhs,
             &mut self.r,
@@ -146,22 +148,22 @@ impl Weiler2018 {
             buf.resize(n, Vec3::ZERO);
         }
         self.precond.resize(n, Sym3::default());
+        self.wall.resize(n, Sym3::default());
         let (rho, mu) = (sys.density, sys.viscosity);
         let slip = !sys.wall_drag.is_empty();
-        let bf = if slip { 0.0 } else { params.boundary_factor };
+        let bf = params.boundary_factor;
         // Pair coefficients and block-Jacobi preconditioner, chunk by chunk.
         self.kf
             .par_iter_mut()
-            .zip(self.kb.par_iter_mut())
+            .zip(self.wall.par_chunks_mut(CHUNK))
             .zip(self.precond.par_chunks_mut(CHUNK))
             .enumerate()
-            .for_each(|(ci, ((kf, kb), pre))| {
+            .for_each(|(ci, ((kf, wall), pre))| {
                 let fc = &sys.fluid.chunks[ci];
                 let bc = &sys.boundary.chunks[ci];
                 kf.clear();
-                kb.clear();
                 let base = ci * CHUNK;
-                for (l, pslot) in pre.iter_mut().enumerate() {
+                for (l, (pslot, wslot)) in pre.iter_mut().zip(wall.iter_mut()).enumerate() {
                     let i = base + l;
                     let mut d = Sym3([m, m, m, 0.0, 0.0, 0.0]);
                     let nf = fc.nbrs(l);
@@ -174,21 +176,37 @@ impl Weiler2018 {
                         add_outer(&mut d, x, kij);
                     }
                     let nb = bc.nbrs(l);
+                    let mut w = Sym3::default();
                     for k in 0..nb.len() {
                         let b = nb.j[k] as usize;
                         let x = nb.x[k];
                         let kib =
                             -c * WALL_MIRROR * bf * mu[i] * m * sys.boundary_volume[b] * nb.gf[k]
                                 / (rho[i] * (x.norm2() + eps));
-                        kb.push(kib);
-                        add_outer(&mut d, x, kib);
+                        add_outer(&mut w, x, kib);
                     }
                     if slip {
-                        let w = sys.wall_drag[i];
-                        for (a, b) in d.0.iter_mut().zip(w.0) {
-                            *a += b;
+                        let sb = sys.wall_drag[i];
+                        let nv = sb.normal;
+                        if nv.norm2() > 0.0 {
+                            // (n^T W n) n n^T (into the wall only) + drag (I - n n^T)
+                            let knn = if sb.approaching {
+                                nv.dot(w.mul_vec(nv))
+                            } else {
+                                0.0
+                            };
+                            let mut q = Sym3::default();
+                            add_outer(&mut q, nv, knn - sb.drag);
+                            q.0[0] += sb.drag;
+                            q.0[1] += sb.drag;
+                            q.0[2] += sb.drag;
+                            w = q;
                         }
                     }
+                    for (a, b) in d.0.iter_mut().zip(w.0) {
+                        *a += b;
+                    }
+                    *wslot = w;
                     *pslot =
                         d.inverse()
                             .unwrap_or(Sym3([1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]));
@@ -268,15 +286,13 @@ impl Weiler2018 {
     /// ap = A x.
     fn apply(&mut self, sys: &ViscousSystem<'_>, x: &[Vec3], m: Real) {
         let kf = &self.kf;
-        let kb = &self.kb;
+        let wall = &self.wall;
         self.ap
             .par_chunks_mut(CHUNK)
             .enumerate()
             .for_each(|(ci, out)| {
                 let fc = &sys.fluid.chunks[ci];
-                let bc = &sys.boundary.chunks[ci];
-                let (kfc, kbc) = (&kf[ci], &kb[ci]);
-                let slip = !sys.wall_drag.is_empty();
+                let kfc = &kf[ci];
                 let base = ci * CHUNK;
                 for (l, o) in out.iter_mut().enumerate() {
                     let i = base + l;
@@ -288,14 +304,7 @@ impl Weiler2018 {
                         let vij = xi - x[fc.j[k] as usize];
                         acc += r * (kfc[k] * r.dot(vij));
                     }
-                    let (lo, hi) = (bc.offsets[l] as usize, bc.offsets[l + 1] as usize);
-                    if slip {
-                        acc += sys.wall_drag[i].mul_vec(xi);
-                    } else {
-                        for (r, k) in bc.x[lo..hi].iter().zip(&kbc[lo..hi]) {
-                            acc += *r * (k * r.dot(xi));
-                        }
-                    }
+                    acc += wall[i].mul_vec(xi);
                     *o = acc;
                 }
             });
