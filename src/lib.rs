@@ -12,3 +12,5 @@ pub mod output;
 pub mod rheology;
 pub mod scene;
 pub mod sph;
+pub mod study;
+pub mod sweep;

@@ -5,7 +5,9 @@
 
 pub mod bench;
 pub mod concrete_sim;
+pub mod merge;
 pub mod sim;
+pub mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::ffi::OsString;
@@ -28,6 +30,10 @@ enum Command {
     Sim(sim::SimArgs),
     /// Run the fixed benchmark scenes and print speed figures.
     Bench(bench::BenchArgs),
+    /// Run a study's cases (a fan-out over parameters) and write its tables.
+    Sweep(sweep::SweepArgs),
+    /// Assemble a study's tables from its case files; name the missing cases.
+    Merge(merge::MergeArgs),
 }
 
 /// Error kinds that decide the exit code.
@@ -54,6 +60,8 @@ where
     match cli.command {
         Command::Sim(a) => sim::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Sweep(a) => sweep::run(a),
+        Command::Merge(a) => merge::run(a),
     }
 }
 
@@ -62,6 +70,11 @@ pub fn exit_code(e: &anyhow::Error) -> ExitCode {
     for cause in e.chain() {
         if cause.downcast_ref::<crate::scene::SceneError>().is_some()
             || cause.downcast_ref::<Failure>().is_some()
+            || cause.downcast_ref::<crate::study::StudyError>().is_some()
+            || matches!(
+                cause.downcast_ref::<crate::sweep::SweepError>(),
+                Some(crate::sweep::SweepError::NoStudy(_))
+            )
         {
             return ExitCode::from(2);
         }
@@ -100,5 +113,22 @@ pub(crate) fn progress(len: u64, quiet: bool) -> indicatif::ProgressBar {
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
+    pb
+}
+
+/// The bar of a sweep (cases done, running, ETA) on a terminal, hidden otherwise.
+pub(crate) fn case_progress(show: bool) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !show || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb = indicatif::ProgressBar::new(0);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} cases  {msg}  ETA {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    pb.enable_steady_tick(std::time::Duration::from_millis(200));
     pb
 }

@@ -1,0 +1,46 @@
+//! `calib merge results/STUDY`: assembles the tables from the case files that exist and says
+//! which cases are missing.
+
+use crate::sweep::{self, MergeReport};
+use clap::Args;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Args, Debug)]
+pub struct MergeArgs {
+    /// A study's results folder (holding study.json and cases/).
+    pub dir: PathBuf,
+}
+
+/// The typed job: the folder to merge.
+pub struct MergeJob {
+    pub dir: PathBuf,
+}
+
+pub fn print_report(dir: &Path, m: &MergeReport) {
+    eprintln!(
+        "tables: {} cases, {} ok, {} failed, {} missing -> {}",
+        m.cases,
+        m.ok,
+        m.failed,
+        m.missing.len(),
+        dir.join("summary.csv").display()
+    );
+    for (i, label, key) in &m.missing {
+        eprintln!("  missing: case {i} ({label}), key {}", &key[..12.min(key.len())]);
+    }
+}
+
+pub fn run(a: MergeArgs) -> anyhow::Result<ExitCode> {
+    let job = MergeJob { dir: a.dir };
+    let m = sweep::merge(&job.dir)?;
+    print_report(&job.dir, &m);
+    println!(
+        "merge: cases {}, ok {}, failed {}, missing {}",
+        m.cases,
+        m.ok,
+        m.failed,
+        m.missing.len()
+    );
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,146 @@
+//! `calib sweep STUDY.toml [--shard I/N] [--threads N] [--out DIR]`: runs a study's cases.
+
+use super::Failure;
+use crate::study::Study;
+use crate::sweep::{self, Event, Parallelism, SweepJob};
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum ParallelArg {
+    /// Runs fan out, one thread each (default).
+    Cases,
+    /// Runs fan out; idle threads help the running ones' particle loops.
+    Nested,
+    /// One run at a time, its particle loops parallel.
+    Particles,
+}
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// Study file (TOML), e.g. studies/bar_gap.toml.
+    pub study: PathBuf,
+    /// Results folder (default results/STUDY).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run only shard I of N (1-based); no tables: `calib merge` assembles them.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Threads (default: RAYON_NUM_THREADS or every core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// How the runs share the threads.
+    #[arg(long, value_enum, default_value = "cases")]
+    pub parallel: ParallelArg,
+    /// No progress bar and no per-case lines.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+fn parse_shard(s: &str) -> Result<(u32, u32), Failure> {
+    let bad = || {
+        Failure::BadInput(format!(
+            "--shard {s}: expected I/N with 1 <= I <= N, e.g. --shard 1/4"
+        ))
+    };
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (u32, u32) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if i < 1 || n < 1 || i > n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+impl SweepJob {
+    pub fn from_args(a: SweepArgs) -> anyhow::Result<SweepJob> {
+        let shard = a.shard.as_deref().map(parse_shard).transpose()?;
+        if a.threads == Some(0) {
+            return Err(Failure::BadInput("--threads 0: expected at least 1".into()).into());
+        }
+        let study = Study::load(&a.study)?;
+        let out = a
+            .out
+            .unwrap_or_else(|| PathBuf::from("results").join(&study.name));
+        Ok(SweepJob {
+            study,
+            out,
+            shard,
+            threads: a.threads,
+            parallelism: match a.parallel {
+                ParallelArg::Cases => Parallelism::Cases,
+                ParallelArg::Nested => Parallelism::Nested,
+                ParallelArg::Particles => Parallelism::Particles,
+            },
+            progress: !a.quiet,
+            quiet: a.quiet,
+        })
+    }
+}
+
+pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
+    let job = SweepJob::from_args(a)?;
+    let bar = super::case_progress(job.progress);
+    let terminal = !bar.is_hidden();
+    let quiet = job.quiet;
+    let on_event = |e: Event| match e {
+        Event::Start {
+            cases,
+            in_shard,
+            skipped,
+            pending,
+            threads,
+        } => {
+            bar.set_length(pending as u64);
+            bar.set_message(format!("{skipped} already done"));
+            if !quiet {
+                bar.suspend(|| {
+                    eprintln!(
+                        "sweep {}: {cases} cases{}, {skipped} finished before, {pending} to run on {threads} threads -> {}",
+                        job.study.name,
+                        job.shard
+                            .map(|(i, n)| format!(" (shard {i}/{n}: {in_shard})"))
+                            .unwrap_or_default(),
+                        job.out.display()
+                    )
+                });
+            }
+        }
+        Event::CaseDone {
+            index,
+            label,
+            error,
+            done,
+            pending,
+            running,
+        } => {
+            bar.set_position(done as u64);
+            bar.set_message(format!("{running} running"));
+            let line = match &error {
+                None => format!("case {} done ({label}) [{done}/{pending}]", index + 1),
+                Some(e) => format!("case {} FAILED ({label}): {e} [{done}/{pending}]", index + 1),
+            };
+            if !quiet && (!terminal || error.is_some()) {
+                bar.suspend(|| eprintln!("{line}"));
+            }
+        }
+    };
+    let rep = sweep::run(&job, &on_event)?;
+    bar.finish_and_clear();
+    // machine-readable last line (tests and scripts read it)
+    println!(
+        "sweep {}: cases {}, in shard {}, computed {}, skipped {}, failed {}, threads {}, wall {:.2} s",
+        job.study.name, rep.cases, rep.in_shard, rep.computed, rep.skipped, rep.failed, rep.threads, rep.wall_s
+    );
+    match &rep.merge {
+        Some(m) => super::merge::print_report(&job.out, m),
+        None => eprintln!(
+            "shard done; `calib merge {}` assembles the tables once every shard has run",
+            job.out.display()
+        ),
+    }
+    Ok(ExitCode::SUCCESS)
+}

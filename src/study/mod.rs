@@ -1,0 +1,802 @@
+//! Study files (TOML) and their expansion into cases: a base case and axes over any of its
+//! parameters, combined as a full grid or zipped, in groups whose cases are concatenated.
+//!
+//! ```toml
+//! name = "bar_gap"                   # optional; default: the file's stem
+//! [base]
+//! test = "lbox"                      # lbox, vfunnel (JSCE) or efnarc: the preset geometry
+//! geometry = "geometry/lbox.toml"    # optional geometry file, relative to the study file
+//! mix = "series2"                    # a mix of the mixes file
+//! mixes = "../data/mixes.toml"       # optional mixes file (default: the shipped one)
+//! dx_m = 0.015                       # particle spacing, m
+//! end_time_s = 3.0                   # optional, default: the geometry's
+//! restraint = "both"                 # both (b and nb, Delta N), on (b only), off (nb only)
+//! set = { "test.bars.rows" = 3 }     # any parameter of the case, by path
+//! [outputs]
+//! delta_n_at_s = [0.5, 1.0]          # Delta N(t) columns of the summary
+//! front_at_s = [0.5]                 # flow front (L-box) columns
+//! final_n_pass = true                # final N_pass of b and nb (default true)
+//! outflow_time = true                # V-funnel outflow times (default true)
+//! [[group]]
+//! combine = "grid"                   # or "zip" (axes of equal length)
+//! axis = [ { param = "columns", values = [2, 3] },
+//!          { param = "theta_f", range = { start = 0.2, stop = 0.3, count = 3 } } ]
+//! ```
+//!
+//! A parameter is a path into the case (`calib::concrete::ConcreteCase` as JSON, e.g.
+//! `mix.vgm.water_suction_pa`, `test.bars.first_row_m`, `dx_m`) or one of the short names
+//! [`ALIASES`]. `mix` takes a mix name and replaces the whole mix (applied before any other
+//! parameter). Derived geometry follows: setting only `columns` gives equal gaps, setting only
+//! `gap_m` puts as many columns as fit, centred ([`crate::concrete::BarsSpec`]).
+
+use crate::concrete::{ConcreteCase, Material, MixBook, TestSpec};
+use crate::sph::Real;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Short parameter names and the paths they stand for.
+pub const ALIASES: &[(&str, &str)] = &[
+    ("theta_f", "mix.vgm.contact_angle_rad"),
+    ("phi", "mix.vgm.friction_angle_rad"),
+    ("columns", "test.bars.columns"),
+    ("gap_m", "test.bars.gap_m"),
+    ("rows", "test.bars.rows"),
+    ("end_time_s", "test.end_time_s"),
+];
+
+const COLUMNS: &str = "test.bars.columns";
+const GAP: &str = "test.bars.gap_m";
+
+/// A study file that cannot be used: the file, the key and what was expected.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error("{file}: cannot read the study file: {source}")]
+    Read {
+        file: String,
+        source: std::io::Error,
+    },
+    /// TOML syntax, an unknown key or a wrong type (the toml crate names the key and line).
+    #[error("{file}: {message}")]
+    Parse { file: String, message: String },
+    #[error("{file}: {key}: {message}")]
+    Invalid {
+        file: String,
+        key: String,
+        message: String,
+    },
+}
+
+/// Which runs a case has: the paper's b (restraint on) and nb (off).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum RestraintMode {
+    /// b and nb, and Delta N = N_pass,nb - N_pass,b.
+    #[default]
+    Both,
+    On,
+    Off,
+}
+
+impl RestraintMode {
+    /// The restraint flags of the runs, in run order (b first).
+    pub fn runs(self) -> &'static [bool] {
+        match self {
+            RestraintMode::Both => &[true, false],
+            RestraintMode::On => &[true],
+            RestraintMode::Off => &[false],
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Combine {
+    /// Every combination, the first axis varying slowest.
+    #[default]
+    Grid,
+    /// The k-th values of every axis together (axes of equal length).
+    Zip,
+}
+
+/// `[base]`: the case every axis varies.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaseSpec {
+    /// `lbox`, `vfunnel` (JSCE funnel) or `efnarc`: the preset geometry.
+    pub test: String,
+    /// A geometry file instead of the preset, relative to the study file.
+    pub geometry: Option<PathBuf>,
+    /// Mix name (default series2).
+    #[serde(default = "default_mix")]
+    pub mix: String,
+    /// A mixes file instead of the shipped data/mixes.toml, relative to the study file.
+    pub mixes: Option<PathBuf>,
+    /// Particle spacing, m.
+    pub dx_m: Real,
+    /// Simulated time after the gate opens, s (default: the geometry's).
+    pub end_time_s: Option<Real>,
+    #[serde(default)]
+    pub restraint: RestraintMode,
+    pub material: Option<Material>,
+    /// Wall slip on (default) or no-slip walls.
+    pub wall_slip: Option<bool>,
+    /// Any further parameter of the case by path (or alias).
+    #[serde(default)]
+    pub set: BTreeMap<String, toml::Value>,
+}
+
+fn default_mix() -> String {
+    "series2".into()
+}
+fn yes() -> bool {
+    true
+}
+
+/// `[outputs]`: what the summary tabulates besides max Delta N, its time and final Delta N.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct OutputsSpec {
+    /// Times (s after the gate opens) at which Delta N gets a column.
+    #[serde(default)]
+    pub delta_n_at_s: Vec<Real>,
+    /// Times at which the L-box flow front (b and nb) gets a column.
+    #[serde(default)]
+    pub front_at_s: Vec<Real>,
+    /// Final N_pass of b and nb.
+    #[serde(default = "yes")]
+    pub final_n_pass: bool,
+    /// V-funnel outflow time of b and nb.
+    #[serde(default = "yes")]
+    pub outflow_time: bool,
+}
+
+impl Default for OutputsSpec {
+    fn default() -> Self {
+        OutputsSpec {
+            delta_n_at_s: vec![],
+            front_at_s: vec![],
+            final_n_pass: true,
+            outflow_time: true,
+        }
+    }
+}
+
+/// A range of values: `start` to `stop` inclusive, by `count` values or by `step`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RangeSpec {
+    pub start: toml::Value,
+    pub stop: toml::Value,
+    pub count: Option<i64>,
+    pub step: Option<toml::Value>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisSpec {
+    pub param: String,
+    pub values: Option<Vec<toml::Value>>,
+    pub range: Option<RangeSpec>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GroupSpec {
+    #[serde(default)]
+    pub combine: Combine,
+    pub axis: Vec<AxisSpec>,
+}
+
+/// The study file as written.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    pub name: Option<String>,
+    /// What the study reproduces or explores (free text).
+    #[serde(default)]
+    pub description: String,
+    pub base: BaseSpec,
+    #[serde(default)]
+    pub outputs: OutputsSpec,
+    #[serde(default, rename = "group")]
+    pub groups: Vec<GroupSpec>,
+}
+
+/// One parameter value of a case, as the tables print it.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Param {
+    pub name: String,
+    pub value: Value,
+}
+
+/// One case of a study: a b/nb pair (or a single run, see [`RestraintMode`]).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct StudyCase {
+    /// Position in expansion order (0-based).
+    pub index: usize,
+    /// blake3 of the runs' identity (see [`StudyCase::key_of`]); names the case file.
+    pub key: String,
+    /// The axis values that made this case, in the study's parameter order.
+    pub params: Vec<Param>,
+    /// The case with the restraint of the first run (b for `both`).
+    pub case: ConcreteCase,
+}
+
+impl StudyCase {
+    /// The key of a case: its runs' restraint flags and the case ([`ConcreteCase::key`]
+    /// covers the case, calib's version and commit).
+    pub fn key_of(case: &ConcreteCase, mode: RestraintMode) -> String {
+        let mut h = blake3::Hasher::new();
+        h.update(b"calib study case v1\n");
+        for &r in mode.runs() {
+            h.update(case.with_restraint(r).key().as_bytes());
+            h.update(b"\n");
+        }
+        h.finalize().to_hex().to_string()
+    }
+
+    /// The runs of this case, b first.
+    pub fn runs(&self, mode: RestraintMode) -> Vec<ConcreteCase> {
+        mode.runs()
+            .iter()
+            .map(|&r| self.case.with_restraint(r))
+            .collect()
+    }
+
+    /// `name = value, ...` for messages.
+    pub fn label(&self) -> String {
+        if self.params.is_empty() {
+            return "base case".into();
+        }
+        self.params
+            .iter()
+            .map(|p| format!("{} = {}", p.name, value_text(&p.value)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// A value as the tables print it: strings bare, numbers shortest round-trip.
+pub fn value_text(v: &Value) -> String {
+    match v {
+        Value::String(s) => s.clone(),
+        Value::Null => String::new(),
+        v => v.to_string(),
+    }
+}
+
+/// An expanded study: every case, in expansion order, with its key.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Study {
+    pub name: String,
+    pub description: String,
+    /// The study file as given, and the blake3 of its text.
+    pub file: String,
+    pub file_blake3: String,
+    pub restraint: RestraintMode,
+    pub outputs: OutputsSpec,
+    /// The test of every case (`lbox` or `vfunnel`).
+    pub test: String,
+    /// The parameter names of the axes, in order of first appearance (the tables' columns).
+    pub params: Vec<String>,
+    pub cases: Vec<StudyCase>,
+}
+
+impl Study {
+    /// Loads and expands a study file.
+    pub fn load(path: &Path) -> Result<Study, StudyError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| StudyError::Read {
+            file: file.clone(),
+            source,
+        })?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "study".into());
+        let dir = path.parent().unwrap_or(Path::new(""));
+        Study::parse(&text, &file, &stem, dir)
+    }
+
+    /// Parses and expands a study file's text; `dir` resolves its relative paths.
+    pub fn parse(text: &str, file: &str, stem: &str, dir: &Path) -> Result<Study, StudyError> {
+        let sf: StudyFile = toml::from_str(text).map_err(|e| StudyError::Parse {
+            file: file.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        let bad = |key: &str, message: String| StudyError::Invalid {
+            file: file.to_string(),
+            key: key.to_string(),
+            message,
+        };
+        let name = sf.name.clone().unwrap_or_else(|| stem.to_string());
+        if name.is_empty()
+            || !name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
+            || name.starts_with('.')
+        {
+            return Err(bad(
+                "name",
+                format!("= {name:?}: expected letters, digits, `_`, `-` or `.` (it names the results folder)"),
+            ));
+        }
+        let base = base_case(&sf.base, dir, &bad)?;
+        let book = match &sf.base.mixes {
+            Some(p) => MixBook::load(&dir.join(p)).map_err(|e| bad("base.mixes", e.to_string()))?,
+            None => MixBook::shipped(),
+        };
+        for (k, t) in sf
+            .outputs
+            .delta_n_at_s
+            .iter()
+            .map(|t| ("outputs.delta_n_at_s", t))
+            .chain(sf.outputs.front_at_s.iter().map(|t| ("outputs.front_at_s", t)))
+        {
+            if !(t.is_finite() && *t >= 0.0) {
+                return Err(bad(k, format!("contains {t}: expected times >= 0 s")));
+            }
+        }
+
+        // base.set applies to every case
+        let mut base_json = serde_json::to_value(&base).expect("cases serialise");
+        let base_set: Vec<(String, String, Value)> = sf
+            .base
+            .set
+            .iter()
+            .map(|(k, v)| {
+                let path = resolve_param(k).map_err(|m| bad(&format!("base.set.{k}"), m))?;
+                Ok((format!("base.set.{k}"), path, to_json(v)))
+            })
+            .collect::<Result<_, StudyError>>()?;
+        apply(&mut base_json, &base_set, &book, &bad)?;
+
+        // the groups' axes -> lists of (key, path, value) per case
+        let mut params: Vec<String> = vec![];
+        let mut rows: Vec<Vec<(String, String, Value, String)>> = vec![];
+        if sf.groups.is_empty() {
+            rows.push(vec![]);
+        }
+        for (gi, g) in sf.groups.iter().enumerate() {
+            let gkey = format!("group[{}]", gi + 1);
+            if g.axis.is_empty() {
+                return Err(bad(&gkey, "has no axis: expected at least one `axis`".into()));
+            }
+            let mut axes: Vec<(String, String, Vec<Value>)> = vec![];
+            for (ai, a) in g.axis.iter().enumerate() {
+                let akey = format!("{gkey}.axis[{}] ({})", ai + 1, a.param);
+                let path = resolve_param(&a.param).map_err(|m| bad(&akey, m))?;
+                if axes.iter().any(|(_, p, _)| *p == path) {
+                    return Err(bad(&akey, "appears twice in this group: expected one axis per parameter".into()));
+                }
+                let values = match (&a.values, &a.range) {
+                    (Some(v), None) => {
+                        if v.is_empty() {
+                            return Err(bad(&format!("{akey}.values"), "is empty: expected at least one value".into()));
+                        }
+                        v.iter().map(to_json).collect()
+                    }
+                    (None, Some(r)) => range_values(r).map_err(|m| bad(&format!("{akey}.range"), m))?,
+                    _ => return Err(bad(&akey, "expected exactly one of `values` or `range`".into())),
+                };
+                if !params.contains(&a.param) {
+                    params.push(a.param.clone());
+                }
+                axes.push((a.param.clone(), path, values));
+            }
+            let combos: Vec<Vec<usize>> = match g.combine {
+                Combine::Zip => {
+                    let n = axes[0].2.len();
+                    if let Some((name, _, v)) = axes.iter().find(|a| a.2.len() != n) {
+                        return Err(bad(
+                            &format!("{gkey}.axis ({name})"),
+                            format!(
+                                "has {} values, but combine = \"zip\" expects every axis to have {n} (as {})",
+                                v.len(),
+                                axes[0].0
+                            ),
+                        ));
+                    }
+                    (0..n).map(|k| vec![k; axes.len()]).collect()
+                }
+                Combine::Grid => {
+                    let mut c: Vec<Vec<usize>> = vec![vec![]];
+                    for a in &axes {
+                        c = c
+                            .into_iter()
+                            .flat_map(|pre| {
+                                (0..a.2.len()).map(move |k| {
+                                    let mut p = pre.clone();
+                                    p.push(k);
+                                    p
+                                })
+                            })
+                            .collect();
+                    }
+                    c
+                }
+            };
+            for combo in combos {
+                rows.push(
+                    axes.iter()
+                        .zip(&combo)
+                        .enumerate()
+                        .map(|(ai, ((name, path, vals), &k))| {
+                            (
+                                format!("{gkey}.axis[{}] ({name})", ai + 1),
+                                path.clone(),
+                                vals[k].clone(),
+                                name.clone(),
+                            )
+                        })
+                        .collect(),
+                );
+            }
+        }
+
+        let mut cases: Vec<StudyCase> = vec![];
+        let mut seen = std::collections::BTreeSet::new();
+        for row in rows {
+            let mut json = base_json.clone();
+            let set: Vec<(String, String, Value)> =
+                row.iter().map(|(k, p, v, _)| (k.clone(), p.clone(), v.clone())).collect();
+            let case = apply(&mut json, &set, &book, &bad)?;
+            let label: Vec<Param> = params
+                .iter()
+                .map(|n| Param {
+                    name: n.clone(),
+                    value: row
+                        .iter()
+                        .find(|r| &r.3 == n)
+                        .map(|r| r.2.clone())
+                        .unwrap_or(Value::Null),
+                })
+                .collect();
+            let mut sc = StudyCase {
+                index: cases.len(),
+                key: String::new(),
+                params: label,
+                case,
+            };
+            // impossible geometry (bars wider than the box, ...) is an error of the study file
+            sc.case.scene().map_err(|e| {
+                let key = row
+                    .first()
+                    .map(|r| r.0.clone())
+                    .unwrap_or_else(|| "base".into());
+                bad(&key, format!("case {} ({}): {e}", sc.index + 1, sc.label()))
+            })?;
+            sc.key = StudyCase::key_of(&sc.case, sf.base.restraint);
+            if seen.insert(sc.key.clone()) {
+                cases.push(sc);
+            }
+        }
+        Ok(Study {
+            name,
+            description: sf.description,
+            file: file.to_string(),
+            file_blake3: blake3::hash(text.as_bytes()).to_hex().to_string(),
+            restraint: sf.base.restraint,
+            outputs: sf.outputs,
+            test: base.test.kind().to_string(),
+            params,
+            cases,
+        })
+    }
+
+    /// The cases of shard `i` of `n` (1-based): every n-th case in expansion order, from the
+    /// i-th, so each shard gets a spread of the study.
+    pub fn shard(&self, i: u32, n: u32) -> Vec<&StudyCase> {
+        self.cases
+            .iter()
+            .filter(|c| (c.index as u32 % n) + 1 == i)
+            .collect()
+    }
+}
+
+/// The base case of `[base]`.
+fn base_case(
+    b: &BaseSpec,
+    dir: &Path,
+    bad: &dyn Fn(&str, String) -> StudyError,
+) -> Result<ConcreteCase, StudyError> {
+    let kind = match b.test.as_str() {
+        "lbox" => "lbox",
+        "vfunnel" | "jsce" | "efnarc" => "vfunnel",
+        t => {
+            return Err(bad(
+                "base.test",
+                format!("= {t:?}: expected \"lbox\", \"vfunnel\" or \"efnarc\""),
+            ))
+        }
+    };
+    let test = match &b.geometry {
+        Some(p) => {
+            let path = dir.join(p);
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| bad("base.geometry", format!("cannot read {}: {e}", path.display())))?;
+            let t = TestSpec::parse(&text)
+                .map_err(|e| bad("base.geometry", format!("{}: {e}", path.display())))?;
+            if t.kind() != kind {
+                return Err(bad(
+                    "base.geometry",
+                    format!("{} is a {} geometry, but base.test = {:?}", path.display(), t.kind(), b.test),
+                ));
+            }
+            t
+        }
+        None => TestSpec::preset(&b.test).expect("known preset"),
+    };
+    let book = match &b.mixes {
+        Some(p) => MixBook::load(&dir.join(p)).map_err(|e| bad("base.mixes", e.to_string()))?,
+        None => MixBook::shipped(),
+    };
+    let mix = book.get(&b.mix).map_err(|e| bad("base.mix", e.to_string()))?;
+    let mut case = ConcreteCase::new(test, mix, b.restraint != RestraintMode::Off, b.dx_m);
+    if let Some(t) = b.end_time_s {
+        match &mut case.test {
+            TestSpec::Lbox(l) => l.end_time_s = t,
+            TestSpec::Vfunnel(v) => v.end_time_s = t,
+        }
+    }
+    if let Some(m) = b.material {
+        case.material = m;
+    }
+    if let Some(w) = b.wall_slip {
+        case.wall_slip = w;
+    }
+    case.scene().map_err(|e| bad("base", e.to_string()))?;
+    Ok(case)
+}
+
+/// The case path of a parameter name (an alias or a path into the case).
+fn resolve_param(name: &str) -> Result<String, String> {
+    let path = ALIASES
+        .iter()
+        .find(|(a, _)| *a == name)
+        .map(|(_, p)| p.to_string())
+        .unwrap_or_else(|| name.to_string());
+    if path.is_empty() || path.split('.').any(|s| s.is_empty()) {
+        return Err(format!("{name:?}: expected a parameter path such as mix.vgm.viscosity_pa_s"));
+    }
+    if path == "test" || path == "test.test" {
+        return Err("the test is fixed by base.test: expected a parameter of the test, e.g. test.bars.gap_m".into());
+    }
+    if path == "restraint" {
+        return Err("the runs are fixed by base.restraint (both, on or off): expected another parameter".into());
+    }
+    if path.starts_with("mix.") && path.ends_with(".name") || path == "mix.name" {
+        return Err("expected `mix` with a mix name to change the mix".into());
+    }
+    Ok(path)
+}
+
+fn to_json(v: &toml::Value) -> Value {
+    serde_json::to_value(v).unwrap_or(Value::Null)
+}
+
+/// Applies `(key, path, value)` settings to a case's JSON and returns the case. `mix` goes
+/// first; setting only one of the bar columns and gap clears the other (derived geometry).
+fn apply(
+    json: &mut Value,
+    set: &[(String, String, Value)],
+    book: &MixBook,
+    bad: &dyn Fn(&str, String) -> StudyError,
+) -> Result<ConcreteCase, StudyError> {
+    let mut order: Vec<&(String, String, Value)> = set.iter().filter(|s| s.1 == "mix").collect();
+    order.extend(set.iter().filter(|s| s.1 != "mix"));
+    for (key, path, value) in &order {
+        if path == "mix" {
+            let name = value
+                .as_str()
+                .ok_or_else(|| bad(key, format!("= {value}: expected a mix name (a string)")))?;
+            let mix = book.get(name).map_err(|e| bad(key, e.to_string()))?;
+            json["mix"] = serde_json::to_value(mix).expect("mixes serialise");
+            continue;
+        }
+        set_path(json, path, value.clone()).map_err(|m| bad(key, m))?;
+    }
+    let has = |p: &str| set.iter().any(|s| s.1 == p);
+    if has(COLUMNS) && !has(GAP) {
+        set_path(json, GAP, Value::Null).ok();
+    }
+    if has(GAP) && !has(COLUMNS) {
+        set_path(json, COLUMNS, Value::Null).ok();
+    }
+    let case: ConcreteCase = serde_json::from_value(json.clone()).map_err(|e| {
+        let key = order.last().map(|s| s.0.clone()).unwrap_or_default();
+        bad(&key, format!("{e}"))
+    })?;
+    // a key the case does not have is dropped by serde where a struct is not strict: catch it
+    let back = serde_json::to_value(&case).expect("cases serialise");
+    for (key, path, value) in &order {
+        if path != "mix" && !value.is_null() && get_path(&back, path).is_none() {
+            return Err(bad(key, format!("no parameter `{path}` in the case")));
+        }
+    }
+    Ok(case)
+}
+
+fn get_path<'a>(v: &'a Value, path: &str) -> Option<&'a Value> {
+    path.split('.').try_fold(v, |v, p| v.get(p))
+}
+
+fn set_path(root: &mut Value, path: &str, value: Value) -> Result<(), String> {
+    let parts: Vec<&str> = path.split('.').collect();
+    let mut cur = root;
+    for (i, p) in parts.iter().enumerate() {
+        let here = parts[..i].join(".");
+        let obj = cur
+            .as_object_mut()
+            .ok_or_else(|| format!("`{here}` is a value, not a table: no parameter `{path}`"))?;
+        if i + 1 == parts.len() {
+            obj.insert(p.to_string(), value);
+            return Ok(());
+        }
+        if !obj.contains_key(*p) {
+            let keys: Vec<&String> = obj.keys().collect();
+            return Err(format!(
+                "no parameter `{}`: expected one of {} under `{}`",
+                parts[..=i].join("."),
+                keys.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", "),
+                if here.is_empty() { "the case" } else { &here }
+            ));
+        }
+        cur = obj.get_mut(*p).expect("checked");
+    }
+    Ok(())
+}
+
+/// Rounds a generated value to 12 significant digits, so 0.03 + 0.01 k prints as 0.04.
+fn tidy(v: f64) -> f64 {
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
+fn range_values(r: &RangeSpec) -> Result<Vec<Value>, String> {
+    let num = |v: &toml::Value, k: &str| -> Result<f64, String> {
+        match v {
+            toml::Value::Integer(i) => Ok(*i as f64),
+            toml::Value::Float(f) if f.is_finite() => Ok(*f),
+            v => Err(format!("{k} = {v}: expected a finite number")),
+        }
+    };
+    let (a, b) = (num(&r.start, "start")?, num(&r.stop, "stop")?);
+    let ints = matches!(r.start, toml::Value::Integer(_))
+        && matches!(r.stop, toml::Value::Integer(_))
+        && r.step.as_ref().map_or(true, |s| matches!(s, toml::Value::Integer(_)));
+    let vals: Vec<f64> = match (r.count, &r.step) {
+        (Some(n), None) => {
+            if n < 1 {
+                return Err(format!("count = {n}: the range is empty, expected count >= 1"));
+            }
+            if n == 1 {
+                if a != b {
+                    return Err(format!(
+                        "count = 1 with start = {a} != stop = {b}: expected count >= 2 (or start = stop)"
+                    ));
+                }
+                vec![a]
+            } else {
+                (0..n)
+                    .map(|k| tidy(a + (b - a) * k as f64 / (n - 1) as f64))
+                    .collect()
+            }
+        }
+        (None, Some(s)) => {
+            let s = num(s, "step")?;
+            if s == 0.0 {
+                return Err("step = 0: expected a step != 0".into());
+            }
+            let m = (b - a) / s;
+            if m < -1e-9 {
+                return Err(format!(
+                    "start = {a}, stop = {b}, step = {s}: the range is empty (the step goes away from stop)"
+                ));
+            }
+            let n = (m + 1e-9).floor() as usize + 1;
+            if n > 100_000 {
+                return Err(format!("{n} values: expected at most 100000"));
+            }
+            (0..n).map(|k| tidy(a + s * k as f64)).collect()
+        }
+        _ => return Err("expected exactly one of `count` or `step`".into()),
+    };
+    Ok(vals
+        .into_iter()
+        .map(|v| {
+            if ints && v.fract() == 0.0 {
+                Value::from(v as i64)
+            } else {
+                Value::from(v)
+            }
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn study(text: &str) -> Result<Study, StudyError> {
+        Study::parse(text, "t.toml", "t", Path::new("studies"))
+    }
+
+    const BASE: &str = "[base]\ntest = \"lbox\"\ndx_m = 0.03\nend_time_s = 0.5\n";
+
+    #[test]
+    fn grid_first_axis_slowest_and_derived_geometry() {
+        let s = study(&format!(
+            "{BASE}[[group]]\naxis = [{{ param = \"columns\", values = [2, 3] }}, \
+             {{ param = \"theta_f\", range = {{ start = 0.2, stop = 0.3, count = 3 }} }}]\n"
+        ))
+        .unwrap();
+        assert_eq!(s.cases.len(), 6);
+        assert_eq!(s.cases[1].label(), "columns = 2, theta_f = 0.25");
+        assert_eq!(s.cases[3].label(), "columns = 3, theta_f = 0.2");
+        let TestSpec::Lbox(l) = &s.cases[3].case.test else { panic!() };
+        assert_eq!((l.bars.columns, l.bars.gap_m), (Some(3), None));
+        assert_eq!(s.cases[4].case.mix.mix.vgm.contact_angle_rad, 0.25);
+        let keys: std::collections::BTreeSet<_> = s.cases.iter().map(|c| &c.key).collect();
+        assert_eq!(keys.len(), 6);
+    }
+
+    #[test]
+    fn zip_and_step_ranges_and_gap_clears_columns() {
+        let s = study(&format!(
+            "{BASE}[[group]]\ncombine = \"zip\"\naxis = [{{ param = \"gap_m\", range = {{ start = 0.03, stop = 0.08, step = 0.01 }} }}, \
+             {{ param = \"rows\", values = [1, 2, 3, 1, 2, 3] }}]\n"
+        ))
+        .unwrap();
+        assert_eq!(s.cases.len(), 6);
+        assert_eq!(s.cases[1].label(), "gap_m = 0.04, rows = 2");
+        let TestSpec::Lbox(l) = &s.cases[5].case.test else { panic!() };
+        assert_eq!((l.bars.columns, l.bars.gap_m, l.bars.rows), (None, Some(0.08), 3));
+        assert_eq!(l.layout().unwrap().columns, 1);
+    }
+
+    #[test]
+    fn shards_partition_the_cases() {
+        let s = study(&format!(
+            "{BASE}[[group]]\naxis = [{{ param = \"phi\", range = {{ start = 0.1, stop = 0.5, count = 5 }} }}]\n"
+        ))
+        .unwrap();
+        let mut all: Vec<usize> = (1..=3).flat_map(|i| s.shard(i, 3)).map(|c| c.index).collect();
+        all.sort();
+        assert_eq!(all, vec![0, 1, 2, 3, 4]);
+        assert_eq!(s.shard(2, 3).iter().map(|c| c.index).collect::<Vec<_>>(), vec![1, 4]);
+    }
+
+    #[test]
+    fn bad_studies_name_the_key() {
+        let err = |t: &str| study(&format!("{BASE}{t}")).unwrap_err().to_string();
+        let e = err("[[group]]\naxis = [{ param = \"mix.vgm.nope\", values = [1.0] }]\n");
+        assert!(e.contains("mix.vgm.nope") && e.contains("t.toml"), "{e}");
+        let e = err("[[group]]\naxis = [{ param = \"test.barz.gap_m\", values = [1.0] }]\n");
+        assert!(e.contains("test.barz"), "{e}");
+        let e = err("[[group]]\naxis = [{ param = \"phi\", range = { start = 0.3, stop = 0.1, step = 0.1 } }]\n");
+        assert!(e.contains("range") && e.contains("empty"), "{e}");
+        let e = err("[[group]]\naxis = [{ param = \"phi\", values = [] }]\n");
+        assert!(e.contains("values") && e.contains("empty"), "{e}");
+        let e = err("[[group]]\naxis = [{ param = \"columns\", values = [2, 30] }]\n");
+        assert!(e.contains("bars.columns") && e.contains("columns = 30"), "{e}");
+        let e = err("bogus = 1\n");
+        assert!(e.contains("bogus"), "{e}");
+        let e = err("[[group]]\ncombine = \"zip\"\naxis = [{ param = \"phi\", values = [0.1, 0.2] }, { param = \"theta_f\", values = [0.1] }]\n");
+        assert!(e.contains("theta_f") && e.contains("zip"), "{e}");
+    }
+
+    #[test]
+    fn shipped_studies_expand() {
+        for (f, text) in [
+            ("bar_gap", include_str!("../../studies/bar_gap.toml")),
+            ("theta_phi", include_str!("../../studies/theta_phi.toml")),
+            ("series", include_str!("../../studies/series.toml")),
+        ] {
+            let s = Study::parse(text, f, f, Path::new("studies")).unwrap_or_else(|e| panic!("{e}"));
+            assert!(s.cases.len() >= 2, "{f}");
+            assert!(text.trim_start().starts_with('#'), "{f} opens with a comment on what it does");
+        }
+    }
+}

@@ -1,0 +1,367 @@
+//! Running a study: cases fan out over rayon, each finished case is written atomically as its
+//! own file `cases/KEY.json`, re-runs skip finished cases, `--shard I/N` runs a deterministic
+//! slice, and [`merge`] assembles the tables from whatever case files exist.
+//!
+//! Layout of a results folder `results/STUDY/`:
+//! - `study.json`: the expanded study with provenance (deterministic: any run writes the same
+//!   bytes, so concurrent shards may all write it);
+//! - `cases/KEY.json`: one finished case (b and nb outcomes, or the error of a failed run);
+//!   written to a temporary name and renamed, so a kill leaves the case missing, never half
+//!   written;
+//! - `manifest.json` (`manifest-shard-I-of-N.json` for a shard): this run's threads, counts and
+//!   wall time, rewritten after every finished case;
+//! - `delta_n.csv`, `summary.csv`, `summary.md`: the tables, written by an unsharded run or by
+//!   `calib merge` only (see [`tables`]).
+
+pub mod tables;
+
+use crate::concrete::{ConcreteCase, Outcome};
+use crate::output::{self, write_atomic};
+use crate::study::{Study, StudyCase};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+pub use tables::{merge, MergeReport};
+
+/// How the runs share the threads.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Parallelism {
+    /// Runs (the b and nb of every case) fan out, one thread each.
+    #[default]
+    Cases,
+    /// Runs fan out and each run's particle loops use the same pool (idle threads help the
+    /// runs still going).
+    Nested,
+    /// One run at a time, its particle loops parallel.
+    Particles,
+}
+
+/// A sweep to run: the expanded study and where and how to run it.
+#[derive(Clone, Debug)]
+pub struct SweepJob {
+    pub study: Study,
+    /// The results folder (`results/STUDY` by default).
+    pub out: PathBuf,
+    /// `(i, n)`: run only shard i of n (1-based); no tables are written.
+    pub shard: Option<(u32, u32)>,
+    /// Threads (default: rayon's, i.e. RAYON_NUM_THREADS or the cores).
+    pub threads: Option<usize>,
+    pub parallelism: Parallelism,
+    /// A progress bar on a terminal (else a line a finished case).
+    pub progress: bool,
+    /// No per-case lines.
+    pub quiet: bool,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{0}: no study.json: expected a results folder written by `calib sweep`")]
+    NoStudy(String),
+    #[error("{path}: {message}")]
+    BadFile { path: String, message: String },
+    #[error("cannot start the thread pool: {0}")]
+    Pool(String),
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
+    move |source| SweepError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// One finished case, as stored in `cases/KEY.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseRecord {
+    pub key: String,
+    pub study: String,
+    pub params: Vec<crate::study::Param>,
+    /// The case of the first run (b when both run).
+    pub case: ConcreteCase,
+    /// "ok" or "failed".
+    pub status: String,
+    /// The failed runs' errors ("b: ...; nb: ...").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    /// Outcome with restraint (None when not run or failed).
+    pub b: Option<Outcome>,
+    /// Outcome without restraint.
+    pub nb: Option<Outcome>,
+    pub calib_version: String,
+    pub git_commit: String,
+}
+
+/// What a sweep did.
+#[derive(Clone, Debug, Serialize)]
+pub struct SweepReport {
+    pub cases: usize,
+    pub in_shard: usize,
+    /// Finished before this run (their files were kept as they were).
+    pub skipped: usize,
+    pub computed: usize,
+    pub failed: usize,
+    pub wall_s: f64,
+    pub threads: usize,
+    /// The tables' merge (unsharded runs only).
+    pub merge: Option<MergeReport>,
+}
+
+/// The path of a case's file.
+pub fn case_path(dir: &Path, key: &str) -> PathBuf {
+    dir.join("cases").join(format!("{key}.json"))
+}
+
+/// Reads a case file; None if absent or not a finished case of `key` (it is then recomputed).
+pub fn read_case(dir: &Path, key: &str) -> Option<CaseRecord> {
+    let text = std::fs::read(case_path(dir, key)).ok()?;
+    let r: CaseRecord = serde_json::from_slice(&text).ok()?;
+    (r.key == key).then_some(r)
+}
+
+/// The study.json of an expanded study (deterministic bytes).
+pub fn study_json(study: &Study) -> Vec<u8> {
+    let (v, c) = output::version();
+    let doc = serde_json::json!({
+        "format": "calib study v1",
+        "calib_version": v,
+        "git_commit": c,
+        "study": study,
+    });
+    let mut s = serde_json::to_string_pretty(&doc).expect("studies serialise");
+    s.push('\n');
+    s.into_bytes()
+}
+
+/// Reads `study.json` of a results folder.
+pub fn read_study(dir: &Path) -> Result<Study, SweepError> {
+    let p = dir.join("study.json");
+    let text = match std::fs::read(&p) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(SweepError::NoStudy(dir.display().to_string()))
+        }
+        Err(e) => return Err(io(&p)(e)),
+    };
+    #[derive(Deserialize)]
+    struct Doc {
+        study: Study,
+    }
+    let d: Doc = serde_json::from_slice(&text).map_err(|e| SweepError::BadFile {
+        path: p.display().to_string(),
+        message: format!("not a calib study.json: {e}"),
+    })?;
+    Ok(d.study)
+}
+
+/// Runs the job's cases that have no case file yet; an unsharded run then writes the tables.
+/// `on_event` gets a line per finished case (for the CLI's progress).
+pub fn run(job: &SweepJob, on_event: &(dyn Fn(Event) + Sync)) -> Result<SweepReport, SweepError> {
+    let t0 = Instant::now();
+    let dir = &job.out;
+    std::fs::create_dir_all(dir.join("cases")).map_err(io(&dir.join("cases")))?;
+    write_atomic(&dir.join("study.json"), &study_json(&job.study)).map_err(io(dir))?;
+    let mine: Vec<&StudyCase> = match job.shard {
+        Some((i, n)) => job.study.shard(i, n),
+        None => job.study.cases.iter().collect(),
+    };
+    let pending: Vec<&StudyCase> = mine
+        .iter()
+        .copied()
+        .filter(|c| read_case(dir, &c.key).is_none())
+        .collect();
+    let skipped = mine.len() - pending.len();
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = job.threads {
+        builder = builder.num_threads(t);
+    }
+    let pool = builder.build().map_err(|e| SweepError::Pool(e.to_string()))?;
+    let threads = pool.current_num_threads();
+    on_event(Event::Start {
+        cases: job.study.cases.len(),
+        in_shard: mine.len(),
+        skipped,
+        pending: pending.len(),
+        threads,
+    });
+
+    // every run of every pending case, in expansion order (b before nb)
+    let mode = job.study.restraint;
+    let runs: Vec<(usize, usize, ConcreteCase)> = pending
+        .iter()
+        .enumerate()
+        .flat_map(|(p, c)| c.runs(mode).into_iter().enumerate().map(move |(r, k)| (p, r, k)))
+        .collect();
+    let nruns = mode.runs().len();
+    let results: Mutex<BTreeMap<usize, Vec<Option<Result<Outcome, String>>>>> =
+        Mutex::new(BTreeMap::new());
+    let next = AtomicUsize::new(0);
+    let running = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let failed = AtomicUsize::new(0);
+    let first_error: Mutex<Option<SweepError>> = Mutex::new(None);
+    let workers = match job.parallelism {
+        Parallelism::Particles => 1,
+        _ => threads.min(runs.len()).max(1),
+    };
+    let manifest_path = dir.join(match job.shard {
+        Some((i, n)) => format!("manifest-shard-{i}-of-{n}.json"),
+        None => "manifest.json".into(),
+    });
+    let write_manifest = |finished: bool| {
+        let (v, c) = output::version();
+        let m = serde_json::json!({
+            "calib_version": v, "git_commit": c, "study": job.study.name,
+            "study_file": job.study.file, "study_file_blake3": job.study.file_blake3,
+            "shard": job.shard.map(|(i, n)| format!("{i}/{n}")), "threads": threads,
+            "parallelism": job.parallelism, "cases": job.study.cases.len(),
+            "in_shard": mine.len(), "skipped": skipped,
+            "computed": done.load(Ordering::SeqCst), "failed": failed.load(Ordering::SeqCst),
+            "pending": pending.len() - done.load(Ordering::SeqCst),
+            "finished": finished, "wall_s": t0.elapsed().as_secs_f64(),
+        });
+        let text = serde_json::to_string_pretty(&m).expect("json") + "\n";
+        write_atomic(&manifest_path, text.as_bytes())
+    };
+    write_manifest(false).map_err(io(&manifest_path))?;
+
+    pool.scope(|s| {
+        for _ in 0..workers {
+            s.spawn(|_| loop {
+                if first_error.lock().expect("lock").is_some() {
+                    return;
+                }
+                let i = next.fetch_add(1, Ordering::SeqCst);
+                let Some((p, r, case)) = runs.get(i) else { return };
+                running.fetch_add(1, Ordering::SeqCst);
+                let go = || {
+                    case.run(crate::case::Hooks::default())
+                        .map_err(|e| e.to_string())
+                };
+                let res = match job.parallelism {
+                    // the run's particle loops on a pool of its own, one thread
+                    Parallelism::Cases => match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
+                        Ok(p) => p.install(go),
+                        Err(e) => Err(e.to_string()),
+                    },
+                    _ => go(),
+                };
+                running.fetch_sub(1, Ordering::SeqCst);
+                let complete = {
+                    let mut m = results.lock().expect("lock");
+                    let slot = m.entry(*p).or_insert_with(|| vec![None; nruns]);
+                    slot[*r] = Some(res);
+                    if slot.iter().all(|x| x.is_some()) {
+                        m.remove(p)
+                    } else {
+                        None
+                    }
+                };
+                if let Some(outs) = complete {
+                    let sc = pending[*p];
+                    let rec = record(&job.study, sc, outs);
+                    let ok = rec.status == "ok";
+                    let text = serde_json::to_string_pretty(&rec).expect("records serialise") + "\n";
+                    let path = case_path(dir, &sc.key);
+                    if let Err(e) = write_atomic(&path, text.as_bytes()) {
+                        *first_error.lock().expect("lock") = Some(io(&path)(e));
+                        return;
+                    }
+                    if !ok {
+                        failed.fetch_add(1, Ordering::SeqCst);
+                    }
+                    let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+                    write_manifest(false).ok();
+                    on_event(Event::CaseDone {
+                        index: sc.index,
+                        label: sc.label(),
+                        error: rec.error.clone(),
+                        done: n,
+                        pending: pending.len(),
+                        running: running.load(Ordering::SeqCst),
+                    });
+                }
+            });
+        }
+    });
+    if let Some(e) = first_error.into_inner().expect("lock") {
+        return Err(e);
+    }
+    write_manifest(true).map_err(io(&manifest_path))?;
+    let merge = match job.shard {
+        None => Some(tables::merge_study(dir, &job.study)?),
+        Some(_) => None,
+    };
+    Ok(SweepReport {
+        cases: job.study.cases.len(),
+        in_shard: mine.len(),
+        skipped,
+        computed: done.into_inner(),
+        failed: failed.into_inner(),
+        wall_s: t0.elapsed().as_secs_f64(),
+        threads,
+        merge,
+    })
+}
+
+/// Progress of a sweep.
+#[derive(Clone, Debug)]
+pub enum Event {
+    Start {
+        cases: usize,
+        in_shard: usize,
+        skipped: usize,
+        pending: usize,
+        threads: usize,
+    },
+    CaseDone {
+        index: usize,
+        label: String,
+        error: Option<String>,
+        done: usize,
+        pending: usize,
+        running: usize,
+    },
+}
+
+fn record(study: &Study, sc: &StudyCase, outs: Vec<Option<Result<Outcome, String>>>) -> CaseRecord {
+    let (v, c) = output::version();
+    let mut b = None;
+    let mut nb = None;
+    let mut errors = vec![];
+    for (flag, o) in study.restraint.runs().iter().zip(outs) {
+        let name = if *flag { "b" } else { "nb" };
+        match o.expect("every run finished") {
+            Ok(o) => {
+                if *flag {
+                    b = Some(o)
+                } else {
+                    nb = Some(o)
+                }
+            }
+            Err(e) => errors.push(format!("{name}: {e}")),
+        }
+    }
+    CaseRecord {
+        key: sc.key.clone(),
+        study: study.name.clone(),
+        params: sc.params.clone(),
+        case: sc.case.clone(),
+        status: if errors.is_empty() { "ok" } else { "failed" }.into(),
+        error: (!errors.is_empty()).then(|| errors.join("; ")),
+        b,
+        nb,
+        calib_version: v.into(),
+        git_commit: c.into(),
+    }
+}

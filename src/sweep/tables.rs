@@ -1,0 +1,257 @@
+//! The tables of a study, assembled from whatever case files exist: `delta_n.csv` (long
+//! format), `summary.csv` and `summary.md` (a row a case, missing cases included as such).
+//! Rows follow the expansion order and every number prints as Rust's shortest round-trip
+//! form, so the same case files give the same bytes whichever run or shards made them.
+
+use super::{io, read_case, read_study, CaseRecord, SweepError};
+use crate::concrete::{interp, Outcome};
+use crate::output::write_atomic;
+use crate::sph::Real;
+use crate::study::{value_text, Study, StudyCase};
+use serde::Serialize;
+use std::path::Path;
+
+/// What a merge found.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct MergeReport {
+    pub cases: usize,
+    pub ok: usize,
+    pub failed: usize,
+    /// Cases without a file: (index, label, key).
+    pub missing: Vec<(usize, String, String)>,
+}
+
+/// Assembles the tables of the results folder `dir` from its study.json and case files.
+pub fn merge(dir: &Path) -> Result<MergeReport, SweepError> {
+    let study = read_study(dir)?;
+    merge_study(dir, &study)
+}
+
+/// Delta N(t) = N_pass,nb - N_pass,b on the longer of the two time grids (a run that stopped
+/// early keeps its last value).
+pub fn delta_n(b: &Outcome, nb: &Outcome) -> Vec<(Real, Real, Real)> {
+    let t = if nb.time_s.len() > b.time_s.len() {
+        &nb.time_s
+    } else {
+        &b.time_s
+    };
+    t.iter()
+        .map(|&t| {
+            (
+                t,
+                interp(&nb.time_s, &nb.n_pass, t),
+                interp(&b.time_s, &b.n_pass, t),
+            )
+        })
+        .collect()
+}
+
+fn num(v: Real) -> String {
+    if v.is_nan() {
+        String::new()
+    } else {
+        v.to_string()
+    }
+}
+
+fn opt(v: Option<Real>) -> String {
+    v.map(num).unwrap_or_default()
+}
+
+pub(super) fn merge_study(dir: &Path, study: &Study) -> Result<MergeReport, SweepError> {
+    let records: Vec<(&StudyCase, Option<CaseRecord>)> = study
+        .cases
+        .iter()
+        .map(|c| (c, read_case(dir, &c.key)))
+        .collect();
+    let lbox = study.test == "lbox";
+    let o = &study.outputs;
+    let csv_err = |e: csv::Error| SweepError::BadFile {
+        path: dir.display().to_string(),
+        message: e.to_string(),
+    };
+
+    // delta_n.csv
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut head = vec!["case".to_string()];
+    head.extend(study.params.iter().cloned());
+    head.extend(
+        [
+            "t [s]",
+            "n_pass_nb [particles]",
+            "n_pass_b [particles]",
+            "delta_n [particles]",
+        ]
+        .map(String::from),
+    );
+    w.write_record(&head).map_err(csv_err)?;
+    for (c, r) in &records {
+        let Some(CaseRecord {
+            b: Some(b),
+            nb: Some(nb),
+            ..
+        }) = r
+        else {
+            continue;
+        };
+        if !lbox {
+            continue;
+        }
+        for (t, n_nb, n_b) in delta_n(b, nb) {
+            let mut row = vec![(c.index + 1).to_string()];
+            row.extend(c.params.iter().map(|p| value_text(&p.value)));
+            row.extend([num(t), num(n_nb), num(n_b), num(n_nb - n_b)]);
+            w.write_record(&row).map_err(csv_err)?;
+        }
+    }
+    let delta_csv = w.into_inner().map_err(|e| SweepError::BadFile {
+        path: dir.display().to_string(),
+        message: e.to_string(),
+    })?;
+
+    // summary
+    let mut head = vec!["case".to_string(), "key".to_string()];
+    head.extend(study.params.iter().cloned());
+    head.push("status".into());
+    if lbox {
+        head.extend(
+            [
+                "max delta_n [particles]",
+                "max delta_n time [s]",
+                "final delta_n [particles]",
+            ]
+            .map(String::from),
+        );
+        for t in &o.delta_n_at_s {
+            head.push(format!("delta_n at {t} s [particles]"));
+        }
+        if o.final_n_pass {
+            head.push("final n_pass_b [particles]".into());
+            head.push("final n_pass_nb [particles]".into());
+        }
+        for t in &o.front_at_s {
+            head.push(format!("front_b at {t} s [m]"));
+            head.push(format!("front_nb at {t} s [m]"));
+        }
+    } else if o.outflow_time {
+        head.push("outflow time b [s]".into());
+        head.push("outflow time nb [s]".into());
+    }
+    head.push("error".into());
+    let mut rows: Vec<Vec<String>> = vec![];
+    let mut rep = MergeReport {
+        cases: study.cases.len(),
+        ok: 0,
+        failed: 0,
+        missing: vec![],
+    };
+    for (c, r) in &records {
+        let mut row = vec![(c.index + 1).to_string(), c.key.clone()];
+        row.extend(c.params.iter().map(|p| value_text(&p.value)));
+        let (status, b, nb, error) = match r {
+            None => {
+                rep.missing
+                    .push((c.index + 1, c.label(), c.key.clone()));
+                ("missing", None, None, String::new())
+            }
+            Some(r) => {
+                if r.status == "ok" {
+                    rep.ok += 1;
+                } else {
+                    rep.failed += 1;
+                }
+                (
+                    r.status.as_str(),
+                    r.b.as_ref(),
+                    r.nb.as_ref(),
+                    r.error.clone().unwrap_or_default(),
+                )
+            }
+        };
+        row.push(status.into());
+        if lbox {
+            match (b, nb) {
+                (Some(b), Some(nb)) => {
+                    let d = delta_n(b, nb);
+                    // the first maximum
+                    let mut max = (Real::NEG_INFINITY, Real::NAN);
+                    for &(t, x, y) in &d {
+                        if x - y > max.0 {
+                            max = (x - y, t);
+                        }
+                    }
+                    let last = d.last().map(|&(_, x, y)| x - y).unwrap_or(Real::NAN);
+                    row.extend([num(max.0), num(max.1), num(last)]);
+                    let times: Vec<Real> = d.iter().map(|p| p.0).collect();
+                    let dn: Vec<Real> = d.iter().map(|p| p.1 - p.2).collect();
+                    for &t in &o.delta_n_at_s {
+                        row.push(num(interp(&times, &dn, t)));
+                    }
+                }
+                _ => row.extend(std::iter::repeat_n(String::new(), 3 + o.delta_n_at_s.len())),
+            }
+            if o.final_n_pass {
+                row.push(opt(b.and_then(|b| b.n_pass.last().copied())));
+                row.push(opt(nb.and_then(|b| b.n_pass.last().copied())));
+            }
+            for &t in &o.front_at_s {
+                row.push(opt(b.map(|b| b.at(&b.front_m, t))));
+                row.push(opt(nb.map(|b| b.at(&b.front_m, t))));
+            }
+        } else if o.outflow_time {
+            row.push(opt(b.and_then(|b| b.outflow_time_s)));
+            row.push(opt(nb.and_then(|b| b.outflow_time_s)));
+        }
+        row.push(error);
+        rows.push(row);
+    }
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(&head).map_err(csv_err)?;
+    for r in &rows {
+        w.write_record(r).map_err(csv_err)?;
+    }
+    let summary_csv = w.into_inner().map_err(|e| SweepError::BadFile {
+        path: dir.display().to_string(),
+        message: e.to_string(),
+    })?;
+
+    // summary.md: the same rows, the key shortened
+    let cell = |s: &str| s.replace('|', "\\|").replace('\n', " ");
+    let mut md = format!("# Study `{}`\n\n", study.name);
+    if !study.description.is_empty() {
+        md += &format!("{}\n\n", study.description);
+    }
+    md += &format!(
+        "{} cases: {} ok, {} failed, {} missing. Delta N = N_pass,nb - N_pass,b (particles past \
+         the first bar row without minus with the boundary restraint).\n\n",
+        rep.cases,
+        rep.ok,
+        rep.failed,
+        rep.missing.len()
+    );
+    md += &format!("| {} |\n", head.iter().map(|h| cell(h)).collect::<Vec<_>>().join(" | "));
+    md += &format!("|{}\n", "---|".repeat(head.len()));
+    for r in &rows {
+        let cells: Vec<String> = r
+            .iter()
+            .enumerate()
+            .map(|(k, s)| if k == 1 { s[..12.min(s.len())].to_string() } else { cell(s) })
+            .collect();
+        md += &format!("| {} |\n", cells.join(" | "));
+    }
+    if !rep.missing.is_empty() {
+        md += "\nMissing cases (run `calib sweep` again, or the missing shards, then `calib merge`):\n\n";
+        for (i, label, key) in &rep.missing {
+            md += &format!("- case {i} ({label}), key {}\n", &key[..12.min(key.len())]);
+        }
+    }
+    for (name, bytes) in [
+        ("delta_n.csv", delta_csv),
+        ("summary.csv", summary_csv),
+        ("summary.md", md.into_bytes()),
+    ] {
+        let p = dir.join(name);
+        write_atomic(&p, &bytes).map_err(io(&p))?;
+    }
+    Ok(rep)
+}
