@@ -6,8 +6,8 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod case;
-pub mod concrete;
 pub mod cli;
+pub mod concrete;
 pub mod output;
 pub mod rheology;
 pub mod scene;

@@ -27,7 +27,10 @@ pub fn print_report(dir: &Path, m: &MergeReport) {
         dir.join("summary.csv").display()
     );
     for (i, label, key) in &m.missing {
-        eprintln!("  missing: case {i} ({label}), key {}", &key[..12.min(key.len())]);
+        eprintln!(
+            "  missing: case {i} ({label}), key {}",
+            &key[..12.min(key.len())]
+        );
     }
 }
 

@@ -115,20 +115,3 @@ pub(crate) fn progress(len: u64, quiet: bool) -> indicatif::ProgressBar {
     );
     pb
 }
-
-/// The bar of a sweep (cases done, running, ETA) on a terminal, hidden otherwise.
-pub(crate) fn case_progress(show: bool) -> indicatif::ProgressBar {
-    use std::io::IsTerminal;
-    if !show || !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let pb = indicatif::ProgressBar::new(0);
-    pb.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} cases  {msg}  ETA {eta}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    pb.enable_steady_tick(std::time::Duration::from_millis(200));
-    pb
-}

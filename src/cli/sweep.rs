@@ -83,7 +83,7 @@ impl SweepJob {
 
 pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
     let job = SweepJob::from_args(a)?;
-    let bar = super::case_progress(job.progress);
+    let bar = case_progress(job.progress);
     let terminal = !bar.is_hidden();
     let quiet = job.quiet;
     let on_event = |e: Event| match e {
@@ -121,7 +121,10 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
             bar.set_message(format!("{running} running"));
             let line = match &error {
                 None => format!("case {} done ({label}) [{done}/{pending}]", index + 1),
-                Some(e) => format!("case {} FAILED ({label}): {e} [{done}/{pending}]", index + 1),
+                Some(e) => format!(
+                    "case {} FAILED ({label}): {e} [{done}/{pending}]",
+                    index + 1
+                ),
             };
             if !quiet && (!terminal || error.is_some()) {
                 bar.suspend(|| eprintln!("{line}"));
@@ -143,4 +146,21 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
         ),
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The bar of a sweep (cases done, running, ETA) on a terminal, hidden otherwise.
+fn case_progress(show: bool) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !show || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb = indicatif::ProgressBar::new(0);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} cases  {msg}  ETA {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    pb.enable_steady_tick(std::time::Duration::from_millis(200));
+    pb
 }

@@ -252,6 +252,7 @@ impl StudyCase {
         }
         self.params
             .iter()
+            .filter(|p| !p.value.is_null())
             .map(|p| format!("{} = {}", p.name, value_text(&p.value)))
             .collect::<Vec<_>>()
             .join(", ")
@@ -333,7 +334,12 @@ impl Study {
             .delta_n_at_s
             .iter()
             .map(|t| ("outputs.delta_n_at_s", t))
-            .chain(sf.outputs.front_at_s.iter().map(|t| ("outputs.front_at_s", t)))
+            .chain(
+                sf.outputs
+                    .front_at_s
+                    .iter()
+                    .map(|t| ("outputs.front_at_s", t)),
+            )
         {
             if !(t.is_finite() && *t >= 0.0) {
                 return Err(bad(k, format!("contains {t}: expected times >= 0 s")));
@@ -362,24 +368,40 @@ impl Study {
         for (gi, g) in sf.groups.iter().enumerate() {
             let gkey = format!("group[{}]", gi + 1);
             if g.axis.is_empty() {
-                return Err(bad(&gkey, "has no axis: expected at least one `axis`".into()));
+                return Err(bad(
+                    &gkey,
+                    "has no axis: expected at least one `axis`".into(),
+                ));
             }
             let mut axes: Vec<(String, String, Vec<Value>)> = vec![];
             for (ai, a) in g.axis.iter().enumerate() {
                 let akey = format!("{gkey}.axis[{}] ({})", ai + 1, a.param);
                 let path = resolve_param(&a.param).map_err(|m| bad(&akey, m))?;
                 if axes.iter().any(|(_, p, _)| *p == path) {
-                    return Err(bad(&akey, "appears twice in this group: expected one axis per parameter".into()));
+                    return Err(bad(
+                        &akey,
+                        "appears twice in this group: expected one axis per parameter".into(),
+                    ));
                 }
                 let values = match (&a.values, &a.range) {
                     (Some(v), None) => {
                         if v.is_empty() {
-                            return Err(bad(&format!("{akey}.values"), "is empty: expected at least one value".into()));
+                            return Err(bad(
+                                &format!("{akey}.values"),
+                                "is empty: expected at least one value".into(),
+                            ));
                         }
                         v.iter().map(to_json).collect()
                     }
-                    (None, Some(r)) => range_values(r).map_err(|m| bad(&format!("{akey}.range"), m))?,
-                    _ => return Err(bad(&akey, "expected exactly one of `values` or `range`".into())),
+                    (None, Some(r)) => {
+                        range_values(r).map_err(|m| bad(&format!("{akey}.range"), m))?
+                    }
+                    _ => {
+                        return Err(bad(
+                            &akey,
+                            "expected exactly one of `values` or `range`".into(),
+                        ))
+                    }
                 };
                 if !params.contains(&a.param) {
                     params.push(a.param.clone());
@@ -440,8 +462,10 @@ impl Study {
         let mut seen = std::collections::BTreeSet::new();
         for row in rows {
             let mut json = base_json.clone();
-            let set: Vec<(String, String, Value)> =
-                row.iter().map(|(k, p, v, _)| (k.clone(), p.clone(), v.clone())).collect();
+            let set: Vec<(String, String, Value)> = row
+                .iter()
+                .map(|(k, p, v, _)| (k.clone(), p.clone(), v.clone()))
+                .collect();
             let case = apply(&mut json, &set, &book, &bad)?;
             let label: Vec<Param> = params
                 .iter()
@@ -515,14 +539,23 @@ fn base_case(
     let test = match &b.geometry {
         Some(p) => {
             let path = dir.join(p);
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| bad("base.geometry", format!("cannot read {}: {e}", path.display())))?;
+            let text = std::fs::read_to_string(&path).map_err(|e| {
+                bad(
+                    "base.geometry",
+                    format!("cannot read {}: {e}", path.display()),
+                )
+            })?;
             let t = TestSpec::parse(&text)
                 .map_err(|e| bad("base.geometry", format!("{}: {e}", path.display())))?;
             if t.kind() != kind {
                 return Err(bad(
                     "base.geometry",
-                    format!("{} is a {} geometry, but base.test = {:?}", path.display(), t.kind(), b.test),
+                    format!(
+                        "{} is a {} geometry, but base.test = {:?}",
+                        path.display(),
+                        t.kind(),
+                        b.test
+                    ),
                 ));
             }
             t
@@ -533,7 +566,9 @@ fn base_case(
         Some(p) => MixBook::load(&dir.join(p)).map_err(|e| bad("base.mixes", e.to_string()))?,
         None => MixBook::shipped(),
     };
-    let mix = book.get(&b.mix).map_err(|e| bad("base.mix", e.to_string()))?;
+    let mix = book
+        .get(&b.mix)
+        .map_err(|e| bad("base.mix", e.to_string()))?;
     let mut case = ConcreteCase::new(test, mix, b.restraint != RestraintMode::Off, b.dx_m);
     if let Some(t) = b.end_time_s {
         match &mut case.test {
@@ -559,13 +594,18 @@ fn resolve_param(name: &str) -> Result<String, String> {
         .map(|(_, p)| p.to_string())
         .unwrap_or_else(|| name.to_string());
     if path.is_empty() || path.split('.').any(|s| s.is_empty()) {
-        return Err(format!("{name:?}: expected a parameter path such as mix.vgm.viscosity_pa_s"));
+        return Err(format!(
+            "{name:?}: expected a parameter path such as mix.vgm.viscosity_pa_s"
+        ));
     }
     if path == "test" || path == "test.test" {
         return Err("the test is fixed by base.test: expected a parameter of the test, e.g. test.bars.gap_m".into());
     }
     if path == "restraint" {
-        return Err("the runs are fixed by base.restraint (both, on or off): expected another parameter".into());
+        return Err(
+            "the runs are fixed by base.restraint (both, on or off): expected another parameter"
+                .into(),
+        );
     }
     if path.starts_with("mix.") && path.ends_with(".name") || path == "mix.name" {
         return Err("expected `mix` with a mix name to change the mix".into());
@@ -640,7 +680,10 @@ fn set_path(root: &mut Value, path: &str, value: Value) -> Result<(), String> {
             return Err(format!(
                 "no parameter `{}`: expected one of {} under `{}`",
                 parts[..=i].join("."),
-                keys.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", "),
+                keys.iter()
+                    .map(|k| format!("`{k}`"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
                 if here.is_empty() { "the case" } else { &here }
             ));
         }
@@ -665,11 +708,15 @@ fn range_values(r: &RangeSpec) -> Result<Vec<Value>, String> {
     let (a, b) = (num(&r.start, "start")?, num(&r.stop, "stop")?);
     let ints = matches!(r.start, toml::Value::Integer(_))
         && matches!(r.stop, toml::Value::Integer(_))
-        && r.step.as_ref().map_or(true, |s| matches!(s, toml::Value::Integer(_)));
+        && r.step
+            .as_ref()
+            .is_none_or(|s| matches!(s, toml::Value::Integer(_)));
     let vals: Vec<f64> = match (r.count, &r.step) {
         (Some(n), None) => {
             if n < 1 {
-                return Err(format!("count = {n}: the range is empty, expected count >= 1"));
+                return Err(format!(
+                    "count = {n}: the range is empty, expected count >= 1"
+                ));
             }
             if n == 1 {
                 if a != b {
@@ -735,7 +782,9 @@ mod tests {
         assert_eq!(s.cases.len(), 6);
         assert_eq!(s.cases[1].label(), "columns = 2, theta_f = 0.25");
         assert_eq!(s.cases[3].label(), "columns = 3, theta_f = 0.2");
-        let TestSpec::Lbox(l) = &s.cases[3].case.test else { panic!() };
+        let TestSpec::Lbox(l) = &s.cases[3].case.test else {
+            panic!()
+        };
         assert_eq!((l.bars.columns, l.bars.gap_m), (Some(3), None));
         assert_eq!(s.cases[4].case.mix.mix.vgm.contact_angle_rad, 0.25);
         let keys: std::collections::BTreeSet<_> = s.cases.iter().map(|c| &c.key).collect();
@@ -751,8 +800,13 @@ mod tests {
         .unwrap();
         assert_eq!(s.cases.len(), 6);
         assert_eq!(s.cases[1].label(), "gap_m = 0.04, rows = 2");
-        let TestSpec::Lbox(l) = &s.cases[5].case.test else { panic!() };
-        assert_eq!((l.bars.columns, l.bars.gap_m, l.bars.rows), (None, Some(0.08), 3));
+        let TestSpec::Lbox(l) = &s.cases[5].case.test else {
+            panic!()
+        };
+        assert_eq!(
+            (l.bars.columns, l.bars.gap_m, l.bars.rows),
+            (None, Some(0.08), 3)
+        );
         assert_eq!(l.layout().unwrap().columns, 1);
     }
 
@@ -762,10 +816,16 @@ mod tests {
             "{BASE}[[group]]\naxis = [{{ param = \"phi\", range = {{ start = 0.1, stop = 0.5, count = 5 }} }}]\n"
         ))
         .unwrap();
-        let mut all: Vec<usize> = (1..=3).flat_map(|i| s.shard(i, 3)).map(|c| c.index).collect();
+        let mut all: Vec<usize> = (1..=3)
+            .flat_map(|i| s.shard(i, 3))
+            .map(|c| c.index)
+            .collect();
         all.sort();
         assert_eq!(all, vec![0, 1, 2, 3, 4]);
-        assert_eq!(s.shard(2, 3).iter().map(|c| c.index).collect::<Vec<_>>(), vec![1, 4]);
+        assert_eq!(
+            s.shard(2, 3).iter().map(|c| c.index).collect::<Vec<_>>(),
+            vec![1, 4]
+        );
     }
 
     #[test]
@@ -780,7 +840,10 @@ mod tests {
         let e = err("[[group]]\naxis = [{ param = \"phi\", values = [] }]\n");
         assert!(e.contains("values") && e.contains("empty"), "{e}");
         let e = err("[[group]]\naxis = [{ param = \"columns\", values = [2, 30] }]\n");
-        assert!(e.contains("bars.columns") && e.contains("columns = 30"), "{e}");
+        assert!(
+            e.contains("bars.columns") && e.contains("columns = 30"),
+            "{e}"
+        );
         let e = err("bogus = 1\n");
         assert!(e.contains("bogus"), "{e}");
         let e = err("[[group]]\ncombine = \"zip\"\naxis = [{ param = \"phi\", values = [0.1, 0.2] }, { param = \"theta_f\", values = [0.1] }]\n");
@@ -794,9 +857,13 @@ mod tests {
             ("theta_phi", include_str!("../../studies/theta_phi.toml")),
             ("series", include_str!("../../studies/series.toml")),
         ] {
-            let s = Study::parse(text, f, f, Path::new("studies")).unwrap_or_else(|e| panic!("{e}"));
+            let s =
+                Study::parse(text, f, f, Path::new("studies")).unwrap_or_else(|e| panic!("{e}"));
             assert!(s.cases.len() >= 2, "{f}");
-            assert!(text.trim_start().starts_with('#'), "{f} opens with a comment on what it does");
+            assert!(
+                text.trim_start().starts_with('#'),
+                "{f} opens with a comment on what it does"
+            );
         }
     }
 }

@@ -185,7 +185,9 @@ pub fn run(job: &SweepJob, on_event: &(dyn Fn(Event) + Sync)) -> Result<SweepRep
     if let Some(t) = job.threads {
         builder = builder.num_threads(t);
     }
-    let pool = builder.build().map_err(|e| SweepError::Pool(e.to_string()))?;
+    let pool = builder
+        .build()
+        .map_err(|e| SweepError::Pool(e.to_string()))?;
     let threads = pool.current_num_threads();
     on_event(Event::Start {
         cases: job.study.cases.len(),
@@ -200,11 +202,15 @@ pub fn run(job: &SweepJob, on_event: &(dyn Fn(Event) + Sync)) -> Result<SweepRep
     let runs: Vec<(usize, usize, ConcreteCase)> = pending
         .iter()
         .enumerate()
-        .flat_map(|(p, c)| c.runs(mode).into_iter().enumerate().map(move |(r, k)| (p, r, k)))
+        .flat_map(|(p, c)| {
+            c.runs(mode)
+                .into_iter()
+                .enumerate()
+                .map(move |(r, k)| (p, r, k))
+        })
         .collect();
     let nruns = mode.runs().len();
-    let results: Mutex<BTreeMap<usize, Vec<Option<Result<Outcome, String>>>>> =
-        Mutex::new(BTreeMap::new());
+    let results: Mutex<BTreeMap<usize, Vec<RunResult>>> = Mutex::new(BTreeMap::new());
     let next = AtomicUsize::new(0);
     let running = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
@@ -242,7 +248,9 @@ pub fn run(job: &SweepJob, on_event: &(dyn Fn(Event) + Sync)) -> Result<SweepRep
                     return;
                 }
                 let i = next.fetch_add(1, Ordering::SeqCst);
-                let Some((p, r, case)) = runs.get(i) else { return };
+                let Some((p, r, case)) = runs.get(i) else {
+                    return;
+                };
                 running.fetch_add(1, Ordering::SeqCst);
                 let go = || {
                     case.run(crate::case::Hooks::default())
@@ -250,10 +258,12 @@ pub fn run(job: &SweepJob, on_event: &(dyn Fn(Event) + Sync)) -> Result<SweepRep
                 };
                 let res = match job.parallelism {
                     // the run's particle loops on a pool of its own, one thread
-                    Parallelism::Cases => match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
-                        Ok(p) => p.install(go),
-                        Err(e) => Err(e.to_string()),
-                    },
+                    Parallelism::Cases => {
+                        match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
+                            Ok(p) => p.install(go),
+                            Err(e) => Err(e.to_string()),
+                        }
+                    }
                     _ => go(),
                 };
                 running.fetch_sub(1, Ordering::SeqCst);
@@ -271,7 +281,8 @@ pub fn run(job: &SweepJob, on_event: &(dyn Fn(Event) + Sync)) -> Result<SweepRep
                     let sc = pending[*p];
                     let rec = record(&job.study, sc, outs);
                     let ok = rec.status == "ok";
-                    let text = serde_json::to_string_pretty(&rec).expect("records serialise") + "\n";
+                    let text =
+                        serde_json::to_string_pretty(&rec).expect("records serialise") + "\n";
                     let path = case_path(dir, &sc.key);
                     if let Err(e) = write_atomic(&path, text.as_bytes()) {
                         *first_error.lock().expect("lock") = Some(io(&path)(e));
@@ -314,6 +325,9 @@ pub fn run(job: &SweepJob, on_event: &(dyn Fn(Event) + Sync)) -> Result<SweepRep
     })
 }
 
+/// A run's outcome or error message, once it has run.
+type RunResult = Option<Result<Outcome, String>>;
+
 /// Progress of a sweep.
 #[derive(Clone, Debug)]
 pub enum Event {
@@ -334,7 +348,7 @@ pub enum Event {
     },
 }
 
-fn record(study: &Study, sc: &StudyCase, outs: Vec<Option<Result<Outcome, String>>>) -> CaseRecord {
+fn record(study: &Study, sc: &StudyCase, outs: Vec<RunResult>) -> CaseRecord {
     let (v, c) = output::version();
     let mut b = None;
     let mut nb = None;

@@ -150,8 +150,7 @@ pub(super) fn merge_study(dir: &Path, study: &Study) -> Result<MergeReport, Swee
         row.extend(c.params.iter().map(|p| value_text(&p.value)));
         let (status, b, nb, error) = match r {
             None => {
-                rep.missing
-                    .push((c.index + 1, c.label(), c.key.clone()));
+                rep.missing.push((c.index + 1, c.label(), c.key.clone()));
                 ("missing", None, None, String::new())
             }
             Some(r) => {
@@ -229,13 +228,22 @@ pub(super) fn merge_study(dir: &Path, study: &Study) -> Result<MergeReport, Swee
         rep.failed,
         rep.missing.len()
     );
-    md += &format!("| {} |\n", head.iter().map(|h| cell(h)).collect::<Vec<_>>().join(" | "));
+    md += &format!(
+        "| {} |\n",
+        head.iter().map(|h| cell(h)).collect::<Vec<_>>().join(" | ")
+    );
     md += &format!("|{}\n", "---|".repeat(head.len()));
     for r in &rows {
         let cells: Vec<String> = r
             .iter()
             .enumerate()
-            .map(|(k, s)| if k == 1 { s[..12.min(s.len())].to_string() } else { cell(s) })
+            .map(|(k, s)| {
+                if k == 1 {
+                    s[..12.min(s.len())].to_string()
+                } else {
+                    cell(s)
+                }
+            })
             .collect();
         md += &format!("| {} |\n", cells.join(" | "));
     }

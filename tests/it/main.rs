@@ -7,6 +7,7 @@ mod determinism;
 mod hydrostatic;
 mod outlet;
 mod poiseuille;
+mod sweep;
 
 use calib::scene::{self, SceneSpec};
 use calib::sph::{Real, World};
