@@ -379,3 +379,68 @@ fn record(study: &Study, sc: &StudyCase, outs: Vec<RunResult>) -> CaseRecord {
         git_commit: c.into(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn outcome(n: &[f64]) -> Outcome {
+        Outcome {
+            test: "lbox".into(),
+            time_s: (0..n.len()).map(|k| k as f64 / 10.0).collect(),
+            outflow_mass_kg: vec![0.0; n.len()],
+            n_pass: n.to_vec(),
+            front_m: vec![0.0; n.len()],
+            stopped: vec![0.0; n.len()],
+            fill_mass_kg: 1.0,
+            outflow_time_s: None,
+            stop: "end_time".into(),
+            fluid_particles: 10,
+            boundary_particles: 10,
+            steps: 1,
+            wall_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn a_diverged_run_is_recorded_as_failed_and_tabulated_with_its_error() {
+        let text = "[base]\ntest = \"lbox\"\ndx_m = 0.03\nend_time_s = 0.2\n[[group]]\n\
+                    axis = [{ param = \"columns\", values = [2, 3] }]\n";
+        let study = Study::parse(text, "t.toml", "t", Path::new(".")).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let failed = record(
+            &study,
+            &study.cases[0],
+            vec![
+                Some(Err("diverged at t = 0.1 s: particle 3, velocity".into())),
+                Some(Ok(outcome(&[0.0, 1.0, 2.0]))),
+            ],
+        );
+        assert_eq!(failed.status, "failed");
+        assert!(failed.error.as_deref().unwrap().starts_with("b: diverged"));
+        let ok = record(
+            &study,
+            &study.cases[1],
+            vec![
+                Some(Ok(outcome(&[0.0, 1.0, 2.0]))),
+                Some(Ok(outcome(&[0.0, 4.0, 3.0]))),
+            ],
+        );
+        for r in [&failed, &ok] {
+            let p = case_path(dir.path(), &r.key);
+            write_atomic(&p, serde_json::to_string(r).unwrap().as_bytes()).unwrap();
+        }
+        let m = tables::merge_study(dir.path(), &study).unwrap();
+        assert_eq!((m.ok, m.failed, m.missing.len()), (1, 1, 0));
+        let s = std::fs::read_to_string(dir.path().join("summary.csv")).unwrap();
+        let rows: Vec<&str> = s.lines().collect();
+        assert!(
+            rows[1].contains(",failed,") && rows[1].contains("b: diverged"),
+            "{s}"
+        );
+        // case 2: Delta N = 0, 3, 1: max 3 at 0.1 s, final 1
+        assert!(rows[2].contains(",ok,3,0.1,1,"), "{s}");
+        let d = std::fs::read_to_string(dir.path().join("delta_n.csv")).unwrap();
+        assert_eq!(d.lines().count(), 1 + 3, "only the finished case: {d}");
+    }
+}
