@@ -13,3 +13,5 @@ pub mod report;
 pub mod rheology;
 pub mod scene;
 pub mod sph;
+pub mod study;
+pub mod sweep;
