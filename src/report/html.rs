@@ -18,8 +18,8 @@ pub fn render(r: &Report) -> String {
     let mut body = String::new();
     body += &format!(
         "<h1>calib reproduction report: Li et al. (2019)</h1>\n<p class=\"prov\">Profile <b>{}</b> \
-         (dx = {} m) &middot; calib {} (commit {}) &middot; {} &middot; {} &middot; {} threads \
-         &middot; {:.0} s in all</p>\n<p class=\"score\">{passed} of {} checks reproduce the \
+         (dx = {} m) &#183; calib {} (commit {}) &#183; {} &#183; {} &#183; {} threads \
+         &#183; {:.0} s in all</p>\n<p class=\"score\">{passed} of {} checks reproduce the \
          paper.</p>\n",
         esc(&p.profile),
         inp.dx_m,
@@ -94,7 +94,7 @@ pub fn render(r: &Report) -> String {
         for s in &inp.vfunnel {
             if let Some(f) = &s.fit {
                 let pm = |v: f64, se: Option<f64>| match se {
-                    Some(e) => format!("{v:.0} &plusmn; {e:.0}"),
+                    Some(e) => format!("{v:.0} &#177; {e:.0}"),
                     None => format!("{v:.0} (no SE)"),
                 };
                 body += &format!(
@@ -178,7 +178,7 @@ pub fn render(r: &Report) -> String {
     }
     body += "</table>\n";
     format!(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"/>\
          <title>calib report ({})</title>\n<style>\nbody{{font-family:sans-serif;margin:2em;\
          max-width:1400px;color:#111}}\ntable{{border-collapse:collapse;margin:1em 0}}\n\
          td,th{{border:1px solid #aaa;padding:4px 8px;text-align:left;font-size:14px}}\n\

@@ -8,6 +8,7 @@ mod determinism;
 mod hydrostatic;
 mod outlet;
 mod poiseuille;
+mod report;
 mod sweep;
 mod wall_slip;
 
