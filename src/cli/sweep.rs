@@ -36,6 +36,29 @@ pub struct SweepArgs {
     /// No progress bar and no per-case lines.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Write batch scripts instead of running: `slurm` (an sbatch job array of shards and a
+    /// dependent merge job) or `parallel` (a GNU parallel command line across hosts).
+    #[arg(long, value_enum)]
+    pub emit: Option<EmitArg>,
+    /// Shards (array tasks) for --emit (default 4).
+    #[arg(long, default_value_t = 4)]
+    pub array_size: u32,
+    /// Slurm partition for --emit slurm.
+    #[arg(long)]
+    pub partition: Option<String>,
+    /// Slurm time limit per task for --emit slurm, e.g. 02:00:00.
+    #[arg(long)]
+    pub time: Option<String>,
+    /// CPUs per array task for --emit slurm (default 1; each task runs its shard's cases on
+    /// them).
+    #[arg(long, default_value_t = 1)]
+    pub cpus_per_task: u32,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum EmitArg {
+    Slurm,
+    Parallel,
 }
 
 fn parse_shard(s: &str) -> Result<(u32, u32), Failure> {
@@ -82,6 +105,9 @@ impl SweepJob {
 }
 
 pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
+    if let Some(kind) = a.emit {
+        return emit(kind, a);
+    }
     let job = SweepJob::from_args(a)?;
     let bar = case_progress(job.progress);
     let terminal = !bar.is_hidden();
@@ -163,4 +189,151 @@ fn case_progress(show: bool) -> indicatif::ProgressBar {
     );
     pb.enable_steady_tick(std::time::Duration::from_millis(200));
     pb
+}
+
+/// Shell-quotes `s` (single quotes).
+fn sq(s: &str) -> String {
+    format!("'{}'", s.replace('\'', "'\\''"))
+}
+
+fn abs(p: &std::path::Path) -> anyhow::Result<PathBuf> {
+    Ok(if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        std::env::current_dir()?.join(p)
+    })
+}
+
+/// `--emit slurm|parallel`: writes the batch scripts under OUT/batch/ and prints how to submit.
+fn emit(kind: EmitArg, a: SweepArgs) -> anyhow::Result<ExitCode> {
+    let n = a.array_size;
+    if n == 0 {
+        return Err(Failure::BadInput("--array-size 0: expected at least 1".into()).into());
+    }
+    if a.shard.is_some() {
+        return Err(
+            Failure::BadInput("--emit writes the shards itself: drop --shard".into()).into(),
+        );
+    }
+    if a.cpus_per_task == 0 {
+        return Err(Failure::BadInput("--cpus-per-task 0: expected at least 1".into()).into());
+    }
+    for (k, v) in [("--partition", &a.partition), ("--time", &a.time)] {
+        if let Some(v) = v {
+            if v.is_empty()
+                || v.chars()
+                    .any(|c| c.is_whitespace() || c == '\'' || c == '"')
+            {
+                return Err(Failure::BadInput(format!(
+                    "{k} {v:?}: expected a Slurm value without spaces or quotes"
+                ))
+                .into());
+            }
+        }
+    }
+    let study = Study::load(&a.study)?; // validates the study before anything is written
+    let out = abs(&a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&study.name)))?;
+    let study_path = abs(&a.study)?;
+    let exe = std::env::current_exe()?;
+    let cwd = std::env::current_dir()?;
+    let batch = out.join("batch");
+    let (calib, study_s, out_s, cwd_s) = (
+        sq(&exe.display().to_string()),
+        sq(&study_path.display().to_string()),
+        sq(&out.display().to_string()),
+        sq(&cwd.display().to_string()),
+    );
+    let cases = study.cases.len();
+    match kind {
+        EmitArg::Slurm => {
+            let logs = batch.join("logs");
+            std::fs::create_dir_all(&logs)?;
+            let mut head = format!(
+                "#!/bin/bash\n# Written by `calib sweep --emit slurm` for {} ({cases} cases, {n} shards).\n",
+                study.name
+            );
+            if let Some(p) = &a.partition {
+                head += &format!("#SBATCH --partition={p}\n");
+            }
+            if let Some(t) = &a.time {
+                head += &format!("#SBATCH --time={t}\n");
+            }
+            head += &format!("#SBATCH --chdir={}\n", cwd.display());
+            let array = format!(
+                "{head}#SBATCH --job-name=calib-{name}\n#SBATCH --array=1-{n}\n\
+                 #SBATCH --cpus-per-task={c}\n#SBATCH --output={logs}/shard-%a.out\n\
+                 # Each task runs one deterministic slice of the cases; finished cases are skipped,\n\
+                 # so resubmitting the array computes only the missing ones. A killed task leaves\n\
+                 # its unfinished cases missing (case files are written atomically).\n\
+                 set -euo pipefail\n\
+                 exec {calib} sweep {study_s} --out {out_s} --shard \"${{SLURM_ARRAY_TASK_ID}}/{n}\" \\\n    \
+                 --threads \"${{SLURM_CPUS_PER_TASK:-{c}}}\" --quiet\n",
+                name = study.name,
+                c = a.cpus_per_task,
+                logs = logs.display(),
+            );
+            let merge = format!(
+                "{head}#SBATCH --job-name=calib-{name}-merge\n#SBATCH --cpus-per-task=1\n\
+                 #SBATCH --output={logs}/merge.out\n\
+                 # Runs after every array task ended (afterany): it assembles the tables from the\n\
+                 # case files there are and names the missing ones.\n\
+                 set -euo pipefail\nexec {calib} merge {out_s}\n",
+                name = study.name,
+                logs = logs.display(),
+            );
+            let submit = format!(
+                "#!/bin/bash\n# Submits the shard array and the merge job that waits for it.\n\
+                 set -euo pipefail\ncd {cwd_s}\n\
+                 array=$(sbatch --parsable {arr})\n\
+                 merge=$(sbatch --parsable --dependency=afterany:${{array%%;*}} {mer})\n\
+                 echo \"array ${{array%%;*}} merge ${{merge%%;*}}\"\n",
+                arr = sq(&batch.join("shards.sbatch").display().to_string()),
+                mer = sq(&batch.join("merge.sbatch").display().to_string()),
+            );
+            for (name, text) in [
+                ("shards.sbatch", array),
+                ("merge.sbatch", merge),
+                ("submit.sh", submit),
+            ] {
+                let p = batch.join(name);
+                crate::output::write_atomic(&p, text.as_bytes())?;
+                set_executable(&p)?;
+            }
+            println!("{}", batch.join("submit.sh").display());
+            eprintln!(
+                "wrote {}/{{shards.sbatch,merge.sbatch,submit.sh}}: {cases} cases in {n} array tasks; \
+                 submit with {}",
+                batch.display(),
+                batch.join("submit.sh").display()
+            );
+        }
+        EmitArg::Parallel => {
+            std::fs::create_dir_all(&batch)?;
+            let text = format!(
+                "#!/bin/bash\n# Written by `calib sweep --emit parallel` for {name} ({cases} cases, {n} shards).\n\
+                 # HOSTS: GNU parallel's --sshlogin list (e.g. 2/host1,2/host2, or : for this machine);\n\
+                 # every host must see this folder and calib at the same paths (a shared file system).\n\
+                 set -euo pipefail\ncd {cwd_s}\n\
+                 parallel --sshlogin \"${{HOSTS:-:}}\" --workdir {cwd_s} \\\n    \
+                 {calib} sweep {study_s} --out {out_s} --shard {{}}/{n} --quiet ::: $(seq 1 {n})\n\
+                 {calib} merge {out_s}\n",
+                name = study.name
+            );
+            let p = batch.join("parallel.sh");
+            crate::output::write_atomic(&p, text.as_bytes())?;
+            set_executable(&p)?;
+            println!("{}", p.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn set_executable(p: &std::path::Path) -> std::io::Result<()> {
+    use std::os::unix::fs::PermissionsExt;
+    let mut perm = std::fs::metadata(p)?.permissions();
+    perm.set_mode(0o755);
+    std::fs::set_permissions(p, perm)
 }

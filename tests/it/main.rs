@@ -9,6 +9,7 @@ mod hydrostatic;
 mod outlet;
 mod poiseuille;
 mod report;
+mod slurm;
 mod sweep;
 mod wall_slip;
 

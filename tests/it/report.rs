@@ -84,7 +84,11 @@ fn check_html(html_path: &Path) {
         .filter(|n| n.is_text())
         .map(|n| n.text().unwrap_or(""))
         .collect();
-    for label in ["time since opening [s]", "outflow mass [kg]", "Delta N [particles]"] {
+    for label in [
+        "time since opening [s]",
+        "outflow mass [kg]",
+        "Delta N [particles]",
+    ] {
         assert!(texts.contains(label), "axis label {label:?} missing");
     }
 }
@@ -118,10 +122,16 @@ fn quick_profile_writes_the_report_and_it_renders() {
             "stage failed: {s}"
         );
     }
-    eprintln!("{}", std::fs::read_to_string(out.join("report.md")).unwrap());
+    eprintln!(
+        "{}",
+        std::fs::read_to_string(out.join("report.md")).unwrap()
+    );
     check_html(&out.join("index.html"));
     let (w, h, ink) = render(&out.join("index.html"), dir.path());
-    eprintln!("rendered {w} x {h}, {:.1} % of the pixels not white", 100.0 * ink);
+    eprintln!(
+        "rendered {w} x {h}, {:.1} % of the pixels not white",
+        100.0 * ink
+    );
     assert!(w >= 1000 && h >= 1000);
     assert!(ink > 0.02, "the page looks blank: {ink}");
 
