@@ -5,9 +5,10 @@
 // `!(x > 0.0)` is deliberate throughout: it is true for NaN, which must be rejected too.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod calibrate;
 pub mod case;
-pub mod concrete;
 pub mod cli;
+pub mod concrete;
 pub mod output;
 pub mod rheology;
 pub mod scene;

@@ -2,9 +2,7 @@
 
 use super::sim::{run_scene, SimArgs};
 use super::Failure;
-use crate::concrete::{
-    ConcreteCase, LBoxSpec, Material, MixBook, Outcome, TestSpec, VFunnelSpec,
-};
+use crate::concrete::{ConcreteCase, LBoxSpec, Material, MixBook, Outcome, TestSpec, VFunnelSpec};
 use crate::output;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
@@ -91,7 +89,11 @@ fn bad(m: impl Into<String>) -> anyhow::Error {
 }
 
 /// The case the arguments describe (restraint as given; `--delta-n` flips it later).
-pub fn case_from_args(test: &str, c: &ConcreteArgs, dx: Option<f64>) -> anyhow::Result<ConcreteCase> {
+pub fn case_from_args(
+    test: &str,
+    c: &ConcreteArgs,
+    dx: Option<f64>,
+) -> anyhow::Result<ConcreteCase> {
     let book = match &c.mixes {
         Some(p) => MixBook::load(p).map_err(|e| bad(e.to_string()))?,
         None => MixBook::shipped(),
@@ -100,8 +102,12 @@ pub fn case_from_args(test: &str, c: &ConcreteArgs, dx: Option<f64>) -> anyhow::
     let mix = book.get(mix_name).map_err(|e| bad(e.to_string()))?;
     let mut spec = match &c.geometry {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| bad(format!("{}: cannot read the geometry file: {e}", p.display())))?;
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                bad(format!(
+                    "{}: cannot read the geometry file: {e}",
+                    p.display()
+                ))
+            })?;
             TestSpec::parse(&text).map_err(|e| bad(format!("{}: {e}", p.display())))?
         }
         None => {
@@ -109,9 +115,7 @@ pub fn case_from_args(test: &str, c: &ConcreteArgs, dx: Option<f64>) -> anyhow::
                 ("vfunnel", None) => "jsce",
                 ("vfunnel", Some(p @ ("jsce" | "efnarc"))) => p,
                 ("vfunnel", Some(p)) => {
-                    return Err(bad(format!(
-                        "--preset {p}: expected jsce or efnarc"
-                    )))
+                    return Err(bad(format!("--preset {p}: expected jsce or efnarc")))
                 }
                 (_, Some(_)) => return Err(bad("--preset applies to vfunnel only")),
                 _ => "lbox",
@@ -122,7 +126,10 @@ pub fn case_from_args(test: &str, c: &ConcreteArgs, dx: Option<f64>) -> anyhow::
     if spec.kind() != test {
         return Err(bad(format!(
             "{}: test = \"{}\", but the command runs {test}",
-            c.geometry.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
+            c.geometry
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
             spec.kind()
         )));
     }
@@ -238,7 +245,11 @@ fn run_one(case: &ConcreteCase, out: &Path, vtk: bool, quiet: bool) -> anyhow::R
         "vfunnel" => {
             w.write_record(["time [s]", "outflow mass [kg]", "outflow fraction [-]"])?;
             for (t, m) in o.time_s.iter().zip(&o.outflow_mass_kg) {
-                w.write_record([t.to_string(), m.to_string(), (m / o.fill_mass_kg).to_string()])?;
+                w.write_record([
+                    t.to_string(),
+                    m.to_string(),
+                    (m / o.fill_mass_kg).to_string(),
+                ])?;
             }
             output::write_atomic(&out.join("outflow.csv"), &w.into_inner()?)?;
             // the paper's 0.5 s weighing

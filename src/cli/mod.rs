@@ -5,6 +5,7 @@
 
 pub mod bench;
 pub mod concrete_sim;
+pub mod fit;
 pub mod sim;
 
 use clap::{Parser, Subcommand};
@@ -28,6 +29,8 @@ enum Command {
     Sim(sim::SimArgs),
     /// Run the fixed benchmark scenes and print speed figures.
     Bench(bench::BenchArgs),
+    /// Fit the restraint's a and b to a V-funnel mass-time curve, with uncertainty.
+    Fit(fit::FitArgs),
 }
 
 /// Error kinds that decide the exit code.
@@ -54,6 +57,7 @@ where
     match cli.command {
         Command::Sim(a) => sim::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Fit(a) => fit::run(a),
     }
 }
 

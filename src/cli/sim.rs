@@ -131,10 +131,7 @@ pub fn run_scene(
     }
     let curves = result?;
     // Outputs are written only once the run has finished, each atomically.
-    output::write_atomic(
-        &out.join("scene.resolved.toml"),
-        spec.to_toml().as_bytes(),
-    )?;
+    output::write_atomic(&out.join("scene.resolved.toml"), spec.to_toml().as_bytes())?;
     output::write_atomic(&out.join("timeseries.csv"), &curves.table.to_csv())?;
     output::write_atomic(&out.join("steps.csv"), &steps.into_inner()?)?;
     let (version, commit) = output::version();

@@ -378,7 +378,12 @@ impl LBoxSpec {
                     "expected columns, gap_m or both (rows > 0 needs a layout across the width)",
                 ))
             }
-            (Some(0), _) => return Err(gerr("bars.columns", "= 0: expected at least 1 (or rows = 0 for no bars)")),
+            (Some(0), _) => {
+                return Err(gerr(
+                    "bars.columns",
+                    "= 0: expected at least 1 (or rows = 0 for no bars)",
+                ))
+            }
             (Some(n), None) => {
                 let g = (w - n as Real * d) / (n + 1) as Real;
                 if !(g > 0.0) {

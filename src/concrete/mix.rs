@@ -252,7 +252,11 @@ mod tests {
         assert_eq!(s2.restraint.a_pa, 1100.0);
         assert_eq!(s2.vgm.contact_angle_rad, 0.27);
         assert_eq!(s1.wall_slip.yield_stress_pa, 55.0);
-        assert!(b.get("series3").unwrap_err().to_string().contains("series1, series2"));
+        assert!(b
+            .get("series3")
+            .unwrap_err()
+            .to_string()
+            .contains("series1, series2"));
     }
 
     fn with(replace: (&str, &str)) -> String {
@@ -280,7 +284,9 @@ mod tests {
             ),
         ];
         for (rep, want) in cases {
-            let e = MixBook::parse(&with(rep), "m.toml").unwrap_err().to_string();
+            let e = MixBook::parse(&with(rep), "m.toml")
+                .unwrap_err()
+                .to_string();
             assert!(e.starts_with("m.toml: ") && e.contains(want), "{e}");
         }
         // a missing key: the toml error names it
@@ -289,9 +295,15 @@ mod tests {
             .to_string();
         assert!(e.contains("time_dependence"), "{e}");
         // an unknown key
-        let e = MixBook::parse(&with(("kappa_typo", "")).replace("time_dependence = 0.3\n", "time_dependence = 0.3\nkappa = 1.0\n"), "m.toml")
-            .unwrap_err()
-            .to_string();
+        let e = MixBook::parse(
+            &with(("kappa_typo", "")).replace(
+                "time_dependence = 0.3\n",
+                "time_dependence = 0.3\nkappa = 1.0\n",
+            ),
+            "m.toml",
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("kappa"), "{e}");
     }
 }

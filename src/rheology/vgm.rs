@@ -160,7 +160,13 @@ impl VgmParams {
         }
     }
     /// Apparent viscosity tau/gd, Pa s, with the post-failure regularisation.
-    pub fn apparent_viscosity(&self, sigma_n: Real, gd: Real, failed: bool, gamma_acc: Real) -> Real {
+    pub fn apparent_viscosity(
+        &self,
+        sigma_n: Real,
+        gd: Real,
+        failed: bool,
+        gamma_acc: Real,
+    ) -> Real {
         if failed {
             let th = self.theta(gamma_acc);
             self.limit(sigma_n, th) / gd.max(self.regularisation_rate())
@@ -232,7 +238,9 @@ impl Restraint {
             ));
         }
         for (i, z) in self.zones.iter().enumerate() {
-            if (0..3).any(|a| !(z.max_m[a] > z.min_m[a]) || !z.min_m[a].is_finite() || !z.max_m[a].is_finite()) {
+            if (0..3).any(|a| {
+                !(z.max_m[a] > z.min_m[a]) || !z.min_m[a].is_finite() || !z.max_m[a].is_finite()
+            }) {
                 return Err(format!(
                     "restraint.zone[{i}]: expected finite min_m < max_m on every axis"
                 ));
@@ -374,7 +382,10 @@ mod tests {
         // jumps by exactly eta_t gd_f there (discontinuous, as Eq. 7 gives)
         let post = p.stress(sn, 0.51, true, 0.0);
         let jump = 600.0 / (0.27f64).cos() * 0.51;
-        assert!((post - tau_f - jump).abs() < 1e-9 * tau_f, "{post} {tau_f} {jump}");
+        assert!(
+            (post - tau_f - jump).abs() < 1e-9 * tau_f,
+            "{post} {tau_f} {jump}"
+        );
         // above the regularisation rate the apparent viscosity is exactly tau/gd
         for gd in [0.51, 1.0, 5.0, 20.0] {
             let t = p.stress(sn, gd, true, 0.7);

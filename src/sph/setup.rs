@@ -57,7 +57,11 @@ pub enum ProbeKind {
         within: Option<HalfSpace>,
     },
     /// Number of fluid particles inside the box [min, max] slower than `max_speed` (m/s).
-    CountSlow { min: Vec3, max: Vec3, max_speed: Real },
+    CountSlow {
+        min: Vec3,
+        max: Vec3,
+        max_speed: Real,
+    },
 }
 
 #[derive(Clone, Debug)]

@@ -47,7 +47,8 @@ pub fn wall_weight_length(kernel: &CubicSpline, dx: Real, spacing: Real) -> Real
                 let zb = -(m as Real + 0.5) * spacing;
                 for i in -n..=n {
                     for j in -n..=n {
-                        let d = Vec3::new(i as Real * spacing + ox, j as Real * spacing + oy, zb - z);
+                        let d =
+                            Vec3::new(i as Real * spacing + ox, j as Real * spacing + oy, zb - z);
                         om += vol * kernel.w(d.norm());
                     }
                 }

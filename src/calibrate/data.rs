@@ -1,0 +1,228 @@
+//! Measured (or generated) V-funnel mass-time curves: the CSV reader and its checks.
+//!
+//! Accepted: `time_s,mass_kg` with a header line, calib's own `time [s],outflow mass [kg]`
+//! (`outflow_0.5s.csv` of `calib sim vfunnel`), or the two-column, header-less CSV that
+//! WebPlotDigitizer exports. Lines starting with `#` are comments; `# key: value` comments are
+//! provenance kept in [`Series::header`] (`# mix: series2` names the mix to fit).
+
+use crate::sph::Real;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// A decrease in mass up to this fraction of the largest mass so far is scale noise (a
+/// warning); a larger one is an error (mass out of a funnel cannot fall).
+pub const NOISE_FRACTION: Real = 0.05;
+
+/// A bad data file: the file, the line (1-based, 0 = the whole file) and what was expected.
+#[derive(Debug, thiserror::Error)]
+#[error("{}{}: {message}", file.display(), if *line > 0 { format!(":{line}") } else { String::new() })]
+pub struct DataError {
+    pub file: PathBuf,
+    pub line: usize,
+    pub message: String,
+}
+
+/// A mass-time curve.
+#[derive(Clone, Debug)]
+pub struct Series {
+    pub path: PathBuf,
+    /// Time since the gate opened, s (strictly increasing).
+    pub time_s: Vec<Real>,
+    /// Mass out of the funnel, kg (finite, >= 0).
+    pub mass_kg: Vec<Real>,
+    /// `# key: value` comment lines, keys lower-cased.
+    pub header: BTreeMap<String, String>,
+    /// Non-fatal findings (small mass decreases), each naming the line.
+    pub warnings: Vec<String>,
+    /// blake3 hex of the file's bytes.
+    pub hash: String,
+}
+
+impl Series {
+    /// The mix named in the header (`# mix: NAME`), if any.
+    pub fn mix(&self) -> Option<&str> {
+        self.header.get("mix").map(String::as_str)
+    }
+
+    /// Reads and checks a data file.
+    pub fn load(path: &Path) -> Result<Series, DataError> {
+        let bytes = std::fs::read(path).map_err(|e| DataError {
+            file: path.to_path_buf(),
+            line: 0,
+            message: format!("cannot read the data file: {e}"),
+        })?;
+        let text = String::from_utf8(bytes.clone()).map_err(|_| DataError {
+            file: path.to_path_buf(),
+            line: 0,
+            message: "not UTF-8 text: expected a CSV of time_s,mass_kg".into(),
+        })?;
+        let mut s = Series::parse(&text, path)?;
+        s.hash = blake3::hash(&bytes).to_hex().to_string();
+        Ok(s)
+    }
+
+    /// Parses CSV text (`path` for messages).
+    pub fn parse(text: &str, path: &Path) -> Result<Series, DataError> {
+        let err = |line: usize, message: String| DataError {
+            file: path.to_path_buf(),
+            line,
+            message,
+        };
+        let mut s = Series {
+            path: path.to_path_buf(),
+            time_s: vec![],
+            mass_kg: vec![],
+            header: BTreeMap::new(),
+            warnings: vec![],
+            hash: blake3::hash(text.as_bytes()).to_hex().to_string(),
+        };
+        let mut seen_row = false;
+        let mut max_mass: Real = 0.0;
+        for (i, raw) in text.lines().enumerate() {
+            let n = i + 1;
+            let line = raw.trim().trim_start_matches('\u{feff}');
+            if line.is_empty() {
+                continue;
+            }
+            if let Some(c) = line.strip_prefix('#') {
+                if let Some((k, v)) = c.split_once(':') {
+                    let k = k.trim().to_lowercase();
+                    if !k.is_empty() && !k.contains(' ') {
+                        s.header.insert(k, v.trim().to_string());
+                    }
+                }
+                continue;
+            }
+            let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+            if fields.len() != 2 {
+                return Err(err(
+                    n,
+                    format!("{} fields: expected two, time_s,mass_kg", fields.len()),
+                ));
+            }
+            let parsed = (fields[0].parse::<Real>(), fields[1].parse::<Real>());
+            let (t, m) = match parsed {
+                (Ok(t), Ok(m)) => (t, m),
+                _ if !seen_row && s.time_s.is_empty() && is_header(&fields) => {
+                    seen_row = true;
+                    continue;
+                }
+                _ => {
+                    return Err(err(
+                        n,
+                        format!(
+                            "\"{line}\": expected two numbers, time [s] and mass [kg] (a header \
+                             line time_s,mass_kg may come first)"
+                        ),
+                    ))
+                }
+            };
+            seen_row = true;
+            if !t.is_finite() {
+                return Err(err(
+                    n,
+                    format!("time {t}: expected a finite number of seconds"),
+                ));
+            }
+            if !(m.is_finite() && m >= 0.0) {
+                return Err(err(n, format!("mass {m}: expected a finite value >= 0 kg")));
+            }
+            if let Some(&prev) = s.time_s.last() {
+                if !(t > prev) {
+                    return Err(err(
+                        n,
+                        format!("time {t} after {prev}: times must be strictly increasing"),
+                    ));
+                }
+            }
+            if let Some(&prev) = s.mass_kg.last() {
+                if m < prev {
+                    let drop = prev - m;
+                    if drop > NOISE_FRACTION * max_mass {
+                        return Err(err(
+                            n,
+                            format!(
+                                "mass falls from {prev} to {m} kg, more than {:.0} % of the \
+                                 largest mass so far: expected a non-decreasing outflow mass",
+                                100.0 * NOISE_FRACTION
+                            ),
+                        ));
+                    }
+                    s.warnings.push(format!(
+                        "{}:{n}: mass falls from {prev} to {m} kg (scale noise?)",
+                        path.display()
+                    ));
+                }
+            }
+            max_mass = max_mass.max(m);
+            s.time_s.push(t);
+            s.mass_kg.push(m);
+        }
+        if s.time_s.len() < 3 {
+            return Err(err(
+                0,
+                format!(
+                    "{} data points: expected at least 3 lines of time_s,mass_kg",
+                    s.time_s.len()
+                ),
+            ));
+        }
+        Ok(s)
+    }
+}
+
+fn is_header(fields: &[&str]) -> bool {
+    let norm = |s: &str| s.to_lowercase().replace(['"', ' '], "");
+    matches!(
+        (norm(fields[0]).as_str(), norm(fields[1]).as_str()),
+        ("time_s", "mass_kg") | ("time[s]", "outflowmass[kg]") | ("time[s]", "mass[kg]")
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(t: &str) -> Result<Series, DataError> {
+        Series::parse(t, Path::new("d.csv"))
+    }
+
+    #[test]
+    fn header_comments_and_webplotdigitizer() {
+        let s = parse("# mix: series2\n# source: Fig. 6\ntime_s,mass_kg\n0,0\n0.5,1.0\n1,2.5\n")
+            .unwrap();
+        assert_eq!(s.mix(), Some("series2"));
+        assert_eq!(s.time_s, vec![0.0, 0.5, 1.0]);
+        let w = parse("0.01, 0.1\n0.52,1.2\n1.1,2.0\n").unwrap();
+        assert_eq!(w.mass_kg, vec![0.1, 1.2, 2.0]);
+    }
+
+    #[test]
+    fn each_rule_names_the_line() {
+        let cases = [
+            (
+                "time_s,mass_kg\n0,0\n0.5,1\n0.5,2\n",
+                4,
+                "strictly increasing",
+            ),
+            ("time_s,mass_kg\n0,0\n0.5,-1\n1,2\n", 3, ">= 0"),
+            ("time_s,mass_kg\n0,0\n0.5,nan\n1,2\n", 3, "finite"),
+            ("time_s,mass_kg\n0,0\n0.5,1,3\n1,2\n", 3, "two"),
+            ("time_s,mass_kg\n0,0\nx,1\n1,2\n", 3, "two numbers"),
+            ("time_s,mass_kg\n0,0\n0.5,10\n1,2\n", 4, "non-decreasing"),
+            ("time_s,mass_kg\n0,0\n0.5,10\n", 0, "at least 3"),
+        ];
+        for (text, line, needle) in cases {
+            let e = parse(text).unwrap_err();
+            assert_eq!(e.line, line, "{text}: {e}");
+            assert!(e.to_string().contains(needle), "{e}");
+        }
+    }
+
+    #[test]
+    fn small_decrease_is_a_warning() {
+        let s = parse("0,0\n0.5,10\n1,9.8\n1.5,12\n").unwrap();
+        assert_eq!(s.warnings.len(), 1);
+        assert!(s.warnings[0].contains(":3:"), "{:?}", s.warnings);
+    }
+}

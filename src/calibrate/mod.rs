@@ -1,0 +1,418 @@
+//! Calibration: fits the restraint parameters a and b (Eqs. 12-13 [Li2019]) to a V-funnel
+//! mass-time curve with argmin (Nelder-Mead, or Particle Swarm), then says how well the data
+//! determine them ([`uncertainty`]).
+//!
+//! # References
+//! - [Li2019] Li et al., A SPH simulation method for opening flow of fresh concrete considering
+//!   boundary restraint, Constr. Build. Mater. 198 (2019) 379-389.
+//! - [NM65] Nelder & Mead, A simplex method for function minimization, Comput. J. 7 (1965).
+//!
+//! The solver is reached only through [`ConcreteCase::run`]; every simulation goes through the
+//! [`cache::SimCache`], so a repeated fit runs none and an interrupted one resumes.
+
+pub mod cache;
+pub mod data;
+pub mod objective;
+pub mod output;
+pub mod uncertainty;
+
+pub use cache::SimCache;
+pub use data::{DataError, Series};
+pub use objective::{Bounds, Fidelity, Objective};
+pub use uncertainty::{Identifiability, Uncertainty};
+
+use crate::concrete::{ConcreteCase, ConcreteError, NamedMix, Outcome, TestSpec};
+use crate::sph::Real;
+use argmin::core::observers::{Observe, ObserverMode};
+use argmin::core::{CostFunction, Executor, State, KV};
+use argmin::solver::neldermead::NelderMead;
+use argmin::solver::particleswarm::ParticleSwarm;
+use rand::SeedableRng;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+
+#[derive(Debug, thiserror::Error)]
+pub enum FitError {
+    #[error(transparent)]
+    Data(#[from] DataError),
+    #[error("{0}")]
+    BadJob(String),
+    #[error(transparent)]
+    Case(#[from] ConcreteError),
+    #[error("simulation cache: {0}")]
+    Cache(#[from] std::io::Error),
+    #[error("uncertainty: {0}")]
+    Uncertainty(String),
+    #[error("optimiser: {0}")]
+    Optimiser(String),
+}
+
+/// The optimiser.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    #[default]
+    NelderMead,
+    Pso,
+}
+
+/// One fit, fully resolved.
+#[derive(Clone, Debug)]
+pub struct FitJob {
+    pub data: Series,
+    pub mix: NamedMix,
+    pub fidelity: Fidelity,
+    /// Particle spacing, m (the fidelity's unless overridden).
+    pub dx_m: Real,
+    /// Simulated time after the opening, s (default: the last data time + 0.2 s).
+    pub end_time_s: Option<Real>,
+    pub method: Method,
+    pub bounds: Bounds,
+    /// Start (a, b), Pa (Nelder-Mead); default: the centre of the bounds.
+    pub start_pa: Option<[Real; 2]>,
+    /// Nelder-Mead: initial simplex edge, fraction of the bound widths.
+    pub simplex_fraction: Real,
+    /// Iteration cap.
+    pub max_iters: u64,
+    /// Nelder-Mead: stop when the sample standard deviation of the simplex costs is below
+    /// this, kg.
+    pub cost_tolerance_kg: Real,
+    /// PSO: swarm size.
+    pub particles: usize,
+    /// PSO seed.
+    pub seed: u64,
+    pub cache_dir: PathBuf,
+}
+
+impl FitJob {
+    /// A job with the defaults for `data` and `mix`.
+    pub fn new(data: Series, mix: NamedMix, cache_dir: PathBuf) -> FitJob {
+        FitJob {
+            data,
+            mix,
+            fidelity: Fidelity::default(),
+            dx_m: Fidelity::default().dx_m(),
+            end_time_s: None,
+            method: Method::NelderMead,
+            bounds: Bounds::default(),
+            start_pa: None,
+            simplex_fraction: 0.25,
+            max_iters: 20,
+            cost_tolerance_kg: 0.01,
+            particles: 8,
+            seed: 1,
+            cache_dir,
+        }
+    }
+
+    /// The case the fit varies (a and b replaced per evaluation).
+    pub fn base_case(&self) -> ConcreteCase {
+        let mut test = TestSpec::preset("jsce").expect("shipped preset");
+        let end = self.end_time_s.unwrap_or_else(|| {
+            let last = self.data.time_s.last().copied().unwrap_or(0.0);
+            // a tenth of a second over, on the 0.1 s output grid
+            ((last + 0.2) * 10.0).ceil() / 10.0
+        });
+        if let TestSpec::Vfunnel(v) = &mut test {
+            v.end_time_s = end;
+        }
+        ConcreteCase::new(test, self.mix.clone(), true, self.dx_m)
+    }
+}
+
+/// One line of progress.
+#[derive(Clone, Debug)]
+pub struct Progress {
+    pub iteration: u64,
+    pub evaluations: u64,
+    pub simulations: u64,
+    pub best_cost_kg: Real,
+    pub best_pa: [Real; 2],
+}
+
+/// Provenance of a fit.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Provenance {
+    pub data_file: String,
+    /// blake3 hex of the data file.
+    pub data_hash: String,
+    pub data_header: std::collections::BTreeMap<String, String>,
+    pub data_warnings: Vec<String>,
+    pub mix: String,
+    pub fidelity: Fidelity,
+    pub dx_m: Real,
+    pub end_time_s: Real,
+    pub calib_version: String,
+    pub git_commit: String,
+}
+
+/// The result of a fit (fit.json).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct FitReport {
+    pub a_pa: Real,
+    pub b_pa: Real,
+    /// RMS mass residual at the optimum, kg.
+    pub cost_kg: Real,
+    pub method: Method,
+    pub start_pa: [Real; 2],
+    pub bounds: Bounds,
+    pub seed: u64,
+    pub iterations: u64,
+    /// Cost evaluations by the optimiser (cache hits included).
+    pub evaluations: u64,
+    /// Simulations run in this invocation (0 when everything came from the cache).
+    pub simulations_run: u64,
+    /// Simulations read from the cache in this invocation.
+    pub simulations_cached: u64,
+    pub termination: String,
+    pub uncertainty: Option<Uncertainty>,
+    /// Why the uncertainty is missing, if it is.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty_error: Option<String>,
+    pub provenance: Provenance,
+}
+
+/// The curves of a fit at the data's times (best.csv, fit.svg).
+#[derive(Clone, Debug)]
+pub struct FitCurves {
+    pub time_s: Vec<Real>,
+    pub data_kg: Vec<Real>,
+    pub fitted_kg: Vec<Real>,
+    pub no_restraint_kg: Vec<Real>,
+    /// The full fitted and no-restraint outcomes (0.1 s grid).
+    pub fitted: Outcome,
+    pub no_restraint: Outcome,
+}
+
+struct Problem<'o, 'a> {
+    obj: &'o Objective<'a>,
+}
+
+impl CostFunction for Problem<'_, '_> {
+    type Param = Vec<Real>;
+    type Output = Real;
+    fn cost(&self, p: &Vec<Real>) -> Result<Real, argmin::core::Error> {
+        self.obj
+            .cost_unit([p[0], p[1]])
+            .map_err(|e| argmin::core::Error::msg(e.to_string()))
+    }
+}
+
+struct Observer {
+    bounds: Bounds,
+    evaluations: Arc<AtomicU64>,
+    simulations: Arc<AtomicU64>,
+    sink: Arc<Mutex<dyn FnMut(&Progress) + Send>>,
+}
+
+/// The unit-coordinate point of a solver's parameter (a vector, or a PSO particle).
+trait UnitPoint {
+    fn unit(&self) -> [Real; 2];
+}
+
+impl UnitPoint for Vec<Real> {
+    fn unit(&self) -> [Real; 2] {
+        [self[0], self[1]]
+    }
+}
+
+impl UnitPoint for argmin::solver::particleswarm::Particle<Vec<Real>, Real> {
+    fn unit(&self) -> [Real; 2] {
+        [self.position[0], self.position[1]]
+    }
+}
+
+impl<I> Observe<I> for Observer
+where
+    I: State<Float = Real>,
+    I::Param: UnitPoint,
+{
+    fn observe_iter(&mut self, state: &I, _kv: &KV) -> Result<(), argmin::core::Error> {
+        let best = state
+            .get_best_param()
+            .map(|p| self.bounds.to_pa(p.unit()))
+            .unwrap_or([Real::NAN; 2]);
+        let p = Progress {
+            iteration: state.get_iter(),
+            evaluations: self.evaluations.load(Ordering::Relaxed),
+            simulations: self.simulations.load(Ordering::Relaxed),
+            best_cost_kg: state.get_best_cost(),
+            best_pa: best,
+        };
+        if let Ok(mut f) = self.sink.lock() {
+            f(&p);
+        }
+        Ok(())
+    }
+}
+
+/// Runs a fit. `progress` is called after every iteration.
+pub fn fit(
+    job: &FitJob,
+    progress: impl FnMut(&Progress) + Send + 'static,
+) -> Result<(FitReport, FitCurves), FitError> {
+    let b = job.bounds;
+    let start = job
+        .start_pa
+        .unwrap_or([0.5 * (b.a_pa.0 + b.a_pa.1), 0.5 * (b.b_pa.0 + b.b_pa.1)]);
+    if !b.contains(start) {
+        return Err(FitError::BadJob(format!(
+            "start a = {}, b = {} Pa lies outside the bounds a={}:{},b={}:{}",
+            start[0], start[1], b.a_pa.0, b.a_pa.1, b.b_pa.0, b.b_pa.1
+        )));
+    }
+    let cache = SimCache::new(&job.cache_dir);
+    let base = job.base_case();
+    base.scene().map_err(FitError::Case)?;
+    let obj = Objective::new(&job.data, base.clone(), b, &cache);
+    let sink: Arc<Mutex<dyn FnMut(&Progress) + Send>> = Arc::new(Mutex::new(progress));
+    let observer = Observer {
+        bounds: b,
+        evaluations: obj.evaluation_counter(),
+        simulations: cache.miss_counter(),
+        sink,
+    };
+    let (best_u, iterations, termination) = run_optimiser(job, &obj, b.to_unit(start), observer)?;
+    let best_u = [best_u[0].clamp(0.0, 1.0), best_u[1].clamp(0.0, 1.0)];
+    let best = b.to_pa(best_u);
+    let evaluations = obj.evaluations();
+    // uncertainty, the fitted and the no-restraint curve (in parallel where independent)
+    let (unc, nb) = rayon::join(
+        || uncertainty::analyse(&obj, best),
+        || obj.run_case(&base.with_restraint(false)),
+    );
+    let (uncertainty, uncertainty_error) = match unc {
+        Ok(u) => (Some(u), None),
+        Err(FitError::Uncertainty(m)) => (None, Some(m)),
+        Err(e) => return Err(e),
+    };
+    let fitted = obj.simulate(best)?;
+    let cost = obj.cost_of(&fitted);
+    let fitted = fitted.outcome.ok_or_else(|| {
+        FitError::Optimiser(format!(
+            "the simulation at the optimum a = {} Pa, b = {} Pa diverged",
+            best[0], best[1]
+        ))
+    })?;
+    let nb = match nb? {
+        cache::Run::Finished { outcome } => outcome,
+        cache::Run::Diverged { message } => {
+            return Err(FitError::Optimiser(format!(
+                "the no-restraint simulation diverged: {message}"
+            )))
+        }
+    };
+    let at = |o: &Outcome| -> Vec<Real> {
+        job.data
+            .time_s
+            .iter()
+            .map(|&t| o.at(&o.outflow_mass_kg, t))
+            .collect()
+    };
+    let curves = FitCurves {
+        time_s: job.data.time_s.clone(),
+        data_kg: job.data.mass_kg.clone(),
+        fitted_kg: at(&fitted),
+        no_restraint_kg: at(&nb),
+        fitted,
+        no_restraint: nb,
+    };
+    let (v, c) = crate::output::version();
+    let report = FitReport {
+        a_pa: best[0],
+        b_pa: best[1],
+        cost_kg: cost,
+        method: job.method,
+        start_pa: start,
+        bounds: b,
+        seed: job.seed,
+        iterations,
+        evaluations,
+        simulations_run: cache.misses(),
+        simulations_cached: cache.hits(),
+        termination,
+        uncertainty,
+        uncertainty_error,
+        provenance: Provenance {
+            data_file: job.data.path.display().to_string(),
+            data_hash: job.data.hash.clone(),
+            data_header: job.data.header.clone(),
+            data_warnings: job.data.warnings.clone(),
+            mix: job.mix.name.clone(),
+            fidelity: job.fidelity,
+            dx_m: job.dx_m,
+            end_time_s: match &base.test {
+                TestSpec::Vfunnel(v) => v.end_time_s,
+                TestSpec::Lbox(l) => l.end_time_s,
+            },
+            calib_version: v.to_string(),
+            git_commit: c.to_string(),
+        },
+    };
+    Ok((report, curves))
+}
+
+fn run_optimiser(
+    job: &FitJob,
+    obj: &Objective<'_>,
+    u0: [Real; 2],
+    observer: Observer,
+) -> Result<([Real; 2], u64, String), FitError> {
+    let err = |e: argmin::core::Error| FitError::Optimiser(format!("{e:#}"));
+    match job.method {
+        Method::NelderMead => {
+            let f = job.simplex_fraction;
+            let mut simplex = vec![u0];
+            for j in 0..2 {
+                let mut v = u0;
+                v[j] = if u0[j] + f <= 1.0 {
+                    u0[j] + f
+                } else {
+                    u0[j] - f
+                };
+                simplex.push(v);
+            }
+            // argmin evaluates the initial simplex one by one: simulate it in parallel first
+            obj.prefetch_unit(&simplex)?;
+            let solver = NelderMead::new(simplex.iter().map(|v| v.to_vec()).collect())
+                .with_sd_tolerance(job.cost_tolerance_kg)
+                .map_err(err)?;
+            let res = Executor::new(Problem { obj }, solver)
+                .configure(|s| s.max_iters(job.max_iters))
+                .add_observer(observer, ObserverMode::Always)
+                .run()
+                .map_err(err)?;
+            let st = res.state();
+            let p = st
+                .get_best_param()
+                .cloned()
+                .ok_or_else(|| FitError::Optimiser("no best point".into()))?;
+            Ok((
+                [p[0], p[1]],
+                st.get_iter(),
+                format!("{}", st.get_termination_status()),
+            ))
+        }
+        Method::Pso => {
+            let solver = ParticleSwarm::new((vec![0.0, 0.0], vec![1.0, 1.0]), job.particles)
+                .with_rng_generator(rand::rngs::StdRng::seed_from_u64(job.seed));
+            let res = Executor::new(Problem { obj }, solver)
+                .configure(|s| s.max_iters(job.max_iters))
+                .add_observer(observer, ObserverMode::Always)
+                .run()
+                .map_err(err)?;
+            let st = res.state();
+            let p = st
+                .get_best_param()
+                .map(|p| p.position.clone())
+                .ok_or_else(|| FitError::Optimiser("no best particle".into()))?;
+            Ok((
+                [p[0], p[1]],
+                st.get_iter(),
+                format!("{}", st.get_termination_status()),
+            ))
+        }
+    }
+}

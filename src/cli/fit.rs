@@ -1,0 +1,328 @@
+//! `calib fit DATA.csv [--mix NAME] [--fidelity coarse|paper] [--method nelder-mead|pso]
+//! [--bounds a=LO:HI,b=LO:HI] [--out DIR]`: fits the restraint's a and b to a V-funnel curve.
+//! With `--generate`, writes DATA.csv from a simulation instead (the shipped recovery data).
+
+use super::Failure;
+use crate::calibrate::{self, Bounds, Fidelity, FitJob, Method, Series, SimCache};
+use crate::concrete::{ConcreteCase, MixBook, TestSpec};
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum FidelityArg {
+    /// dx = 0.015 m (default).
+    Coarse,
+    /// dx = 0.01 m, the paper's resolution.
+    Paper,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum MethodArg {
+    NelderMead,
+    Pso,
+}
+
+#[derive(Args, Debug)]
+pub struct FitArgs {
+    /// The data file: time_s,mass_kg (with `#` comment lines), or a WebPlotDigitizer export.
+    pub data: PathBuf,
+    /// Mix name in the mixes file (default: `# mix:` in the data file's header).
+    #[arg(long)]
+    pub mix: Option<String>,
+    /// Mixes file (default: the shipped data/mixes.toml).
+    #[arg(long)]
+    pub mixes: Option<PathBuf>,
+    /// Resolution of the simulations.
+    #[arg(long, value_enum, default_value = "coarse")]
+    pub fidelity: FidelityArg,
+    /// Particle spacing, m (overrides the fidelity's).
+    #[arg(long)]
+    pub dx: Option<f64>,
+    /// Optimiser.
+    #[arg(long, value_enum, default_value = "nelder-mead")]
+    pub method: MethodArg,
+    /// Bounds of a and b, Pa.
+    #[arg(long, default_value = "a=0:3000,b=0:3000")]
+    pub bounds: String,
+    /// Start a=A,b=B, Pa (default: the centre of the bounds).
+    #[arg(long)]
+    pub start: Option<String>,
+    /// Iteration cap of the optimiser.
+    #[arg(long, default_value_t = 20)]
+    pub max_iters: u64,
+    /// Nelder-Mead: stop when the simplex costs' standard deviation is below this, kg.
+    #[arg(long, default_value_t = 0.01)]
+    pub tolerance: f64,
+    /// PSO: swarm size.
+    #[arg(long, default_value_t = 8)]
+    pub particles: usize,
+    /// PSO: random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Simulated time after the opening, s (default: the data's last time + 0.2 s; with
+    /// --generate, the geometry preset's).
+    #[arg(long)]
+    pub end_time: Option<f64>,
+    /// Output folder (default: results/fit-NAME, NAME the data file's stem).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Simulation cache folder.
+    #[arg(long, default_value = "results/cache")]
+    pub cache: PathBuf,
+    /// No progress output.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Write DATA from a simulation (restraint on) instead of fitting it; refuses to overwrite.
+    #[arg(long)]
+    pub generate: bool,
+    /// --generate: a, Pa (default: the mix's Table 2 value).
+    #[arg(long)]
+    pub a: Option<f64>,
+    /// --generate: b, Pa (default: the mix's Table 2 value).
+    #[arg(long)]
+    pub b: Option<f64>,
+    /// --generate: weighing interval, s.
+    #[arg(long, default_value_t = 0.5)]
+    pub sample: f64,
+}
+
+fn bad(m: impl Into<String>) -> anyhow::Error {
+    Failure::BadInput(m.into()).into()
+}
+
+fn parse_start(s: &str) -> anyhow::Result<[f64; 2]> {
+    let mut out = [f64::NAN; 2];
+    for part in s.split(',') {
+        let (k, v) = part
+            .split_once('=')
+            .ok_or_else(|| bad(format!("--start {s}: expected a=A,b=B (Pa)")))?;
+        let v: f64 = v
+            .trim()
+            .parse()
+            .map_err(|_| bad(format!("--start {s}: \"{v}\" is not a number")))?;
+        match k.trim() {
+            "a" => out[0] = v,
+            "b" => out[1] = v,
+            _ => return Err(bad(format!("--start {s}: expected a=A,b=B (Pa)"))),
+        }
+    }
+    if !out.iter().all(|x| x.is_finite()) {
+        return Err(bad(format!("--start {s}: expected both a=A and b=B")));
+    }
+    Ok(out)
+}
+
+pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
+    let book = match &a.mixes {
+        Some(p) => MixBook::load(p).map_err(|e| bad(e.to_string()))?,
+        None => MixBook::shipped(),
+    };
+    let fidelity = match a.fidelity {
+        FidelityArg::Coarse => Fidelity::Coarse,
+        FidelityArg::Paper => Fidelity::Paper,
+    };
+    let dx = a.dx.unwrap_or(fidelity.dx_m());
+    if !(dx.is_finite() && dx > 0.0) {
+        return Err(bad(format!("--dx {dx}: expected a finite value > 0 (m)")));
+    }
+    if a.generate {
+        return generate(&a, &book, dx, fidelity);
+    }
+    let data = Series::load(&a.data).map_err(|e| bad(e.to_string()))?;
+    for w in &data.warnings {
+        eprintln!("warning: {w}");
+    }
+    let mix_name = match (&a.mix, data.mix()) {
+        (Some(m), _) => m.clone(),
+        (None, Some(m)) => m.to_string(),
+        (None, None) => {
+            return Err(bad(format!(
+                "{}: no `# mix: NAME` line in the header: give --mix NAME",
+                a.data.display()
+            )))
+        }
+    };
+    let mix = book.get(&mix_name).map_err(|e| bad(e.to_string()))?;
+    let bounds = Bounds::parse(&a.bounds).map_err(|e| bad(format!("--bounds: {e}")))?;
+    let mut job = FitJob::new(data, mix, a.cache.clone());
+    job.fidelity = fidelity;
+    job.dx_m = dx;
+    job.end_time_s = a.end_time;
+    job.method = match a.method {
+        MethodArg::NelderMead => Method::NelderMead,
+        MethodArg::Pso => Method::Pso,
+    };
+    job.bounds = bounds;
+    job.start_pa = a.start.as_deref().map(parse_start).transpose()?;
+    job.max_iters = a.max_iters;
+    job.cost_tolerance_kg = a.tolerance;
+    job.particles = a.particles.max(2);
+    job.seed = a.seed;
+    let name = a
+        .data
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "data".into());
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(format!("fit-{name}")));
+
+    let pb = if a.quiet || !std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let pb = indicatif::ProgressBar::new_spinner();
+        pb.enable_steady_tick(std::time::Duration::from_millis(200));
+        pb
+    };
+    let lines = !a.quiet && pb.is_hidden();
+    let pb2 = pb.clone();
+    let t0 = Instant::now();
+    let (report, curves) = calibrate::fit(&job, move |p| {
+        let msg = format!(
+            "iteration {} evaluations {} simulations {} best cost {:.4} kg at a = {:.1} Pa, b = {:.1} Pa",
+            p.iteration, p.evaluations, p.simulations, p.best_cost_kg, p.best_pa[0], p.best_pa[1]
+        );
+        if lines {
+            eprintln!("{msg}");
+        } else {
+            pb2.set_message(msg);
+        }
+    })
+    .map_err(|e| match e {
+        calibrate::FitError::Data(_) | calibrate::FitError::BadJob(_) => bad(e.to_string()),
+        calibrate::FitError::Case(crate::concrete::ConcreteError::Geometry(_)) => {
+            bad(e.to_string())
+        }
+        e => anyhow::Error::new(e),
+    })?;
+    pb.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    calibrate::output::write(&out, &report, &curves)
+        .with_context(|| format!("writing {}", out.display()))?;
+    if !a.quiet {
+        eprintln!(
+            "fit {}: a = {:.1} Pa, b = {:.1} Pa, RMS {:.4} kg; {} iterations, {} evaluations, \
+             {} simulations run ({} from the cache), {:.1} s wall ({})",
+            name,
+            report.a_pa,
+            report.b_pa,
+            report.cost_kg,
+            report.iterations,
+            report.evaluations,
+            report.simulations_run,
+            report.simulations_cached,
+            wall,
+            report.termination
+        );
+        match (&report.uncertainty, &report.uncertainty_error) {
+            (Some(u), _) => eprintln!("{}", u.verdict),
+            (None, Some(m)) => eprintln!("no uncertainty: {m}"),
+            _ => {}
+        }
+        eprintln!("-> {}", out.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `--generate`: simulates the mix with the restraint on and writes DATA (0.5 s weighings).
+fn generate(a: &FitArgs, book: &MixBook, dx: f64, fidelity: Fidelity) -> anyhow::Result<ExitCode> {
+    if a.data.exists() {
+        return Err(bad(format!(
+            "{}: exists; --generate does not overwrite a data file (remove it first)",
+            a.data.display()
+        )));
+    }
+    if !(a.sample.is_finite() && a.sample > 0.0) {
+        return Err(bad(format!(
+            "--sample {}: expected a value > 0 (s)",
+            a.sample
+        )));
+    }
+    let name = a.mix.as_deref().unwrap_or("series2");
+    let mut mix = book.get(name).map_err(|e| bad(e.to_string()))?;
+    let table = (mix.mix.restraint.a_pa, mix.mix.restraint.b_pa);
+    mix.mix.restraint.a_pa = a.a.unwrap_or(table.0);
+    mix.mix.restraint.b_pa = a.b.unwrap_or(table.1);
+    let mut test = TestSpec::preset("jsce").expect("shipped preset");
+    if let (TestSpec::Vfunnel(v), Some(t)) = (&mut test, a.end_time) {
+        v.end_time_s = t;
+    }
+    let case = ConcreteCase::new(test, mix.clone(), true, dx);
+    case.scene().map_err(|e| bad(e.to_string()))?;
+    let cache = SimCache::new(&a.cache);
+    let t0 = Instant::now();
+    let run = cache.get_or_run(&case, || {
+        case.run(crate::case::Hooks::default())
+            .map(|o| calibrate::cache::Run::Finished { outcome: o })
+            .map_err(anyhow::Error::new)
+    })?;
+    let o = match run {
+        calibrate::cache::Run::Finished { outcome } => outcome,
+        calibrate::cache::Run::Diverged { message } => anyhow::bail!("diverged: {message}"),
+    };
+    let (v, c) = crate::output::version();
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    let mut text = String::new();
+    text.push_str(&format!("# mix: {}\n", mix.name));
+    text.push_str(&format!(
+        "# source: generated by calib {v} (git {c}), not measured: V-funnel (JSCE preset), \
+         restraint on, a = {} Pa, b = {} Pa{}, dx = {dx} m ({} fidelity{}), outflow mass \
+         sampled every {} s\n",
+        mix.mix.restraint.a_pa,
+        mix.mix.restraint.b_pa,
+        if (mix.mix.restraint.a_pa, mix.mix.restraint.b_pa) == table {
+            " (Table 2 of Li et al. 2019)"
+        } else {
+            ""
+        },
+        if a.dx.is_some() {
+            "custom"
+        } else {
+            fidelity.name()
+        },
+        if a.dx.is_some() { ", --dx" } else { "" },
+        a.sample
+    ));
+    text.push_str(&format!("# command: calib {}\n", argv.join(" ")));
+    text.push_str(&format!("# generating_a_pa: {}\n", mix.mix.restraint.a_pa));
+    text.push_str(&format!("# generating_b_pa: {}\n", mix.mix.restraint.b_pa));
+    text.push_str(&format!(
+        "# outcome: fill {:.4} kg, {}, simulation stopped by {} at {:.2} s\n",
+        o.fill_mass_kg,
+        match o.outflow_time_s {
+            Some(t) => format!("emptied at {t:.2} s"),
+            None => "did not empty".into(),
+        },
+        o.stop,
+        o.time_s.last().copied().unwrap_or(0.0)
+    ));
+    text.push_str(
+        "# units: time_s = seconds since the gate opened, mass_kg = outflow mass in kg\n",
+    );
+    text.push_str("time_s,mass_kg\n");
+    let end = o.time_s.last().copied().unwrap_or(0.0);
+    let mut k = 0u32;
+    loop {
+        let t = ((a.sample * k as f64) * 1e9).round() / 1e9;
+        text.push_str(&format!("{t},{}\n", o.at(&o.outflow_mass_kg, t)));
+        if t >= end - 1e-9 {
+            break;
+        }
+        k += 1;
+    }
+    crate::output::write_atomic(&a.data, text.as_bytes())
+        .with_context(|| format!("writing {}", a.data.display()))?;
+    if !a.quiet {
+        eprintln!(
+            "wrote {} ({:.1} s wall)",
+            a.data.display(),
+            t0.elapsed().as_secs_f64()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
