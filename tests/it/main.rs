@@ -4,6 +4,7 @@
 mod cli;
 mod collapse;
 mod determinism;
+mod fit;
 mod hydrostatic;
 mod outlet;
 mod poiseuille;

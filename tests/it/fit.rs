@@ -1,0 +1,189 @@
+//! `calib fit`: recovery of known (a, b) from data simulated at the same (coarsest) fidelity,
+//! the simulation cache, and bad data files.
+
+use calib::calibrate::{self, Bounds, Fidelity, FitJob, Identifiability, Series};
+use calib::case::Hooks;
+use calib::concrete::{ConcreteCase, MixBook, TestSpec};
+use std::process::Command;
+
+const DX_M: f64 = 0.02;
+const END_S: f64 = 1.5;
+const TRUE_PA: [f64; 2] = [1500.0, 900.0];
+
+/// Data of the series 2 mix simulated at (a, b) = TRUE_PA, sampled every 0.1 s.
+fn recovery_data(dir: &std::path::Path) -> std::path::PathBuf {
+    let mut mix = MixBook::shipped().get("series2").unwrap();
+    mix.mix.restraint.a_pa = TRUE_PA[0];
+    mix.mix.restraint.b_pa = TRUE_PA[1];
+    let mut test = TestSpec::preset("jsce").unwrap();
+    if let TestSpec::Vfunnel(v) = &mut test {
+        v.end_time_s = END_S;
+    }
+    let o = ConcreteCase::new(test, mix, true, DX_M)
+        .run(Hooks::default())
+        .expect("data simulation");
+    let mut text = String::from("# mix: series2\n# source: recovery test\ntime_s,mass_kg\n");
+    for (t, m) in o.time_s.iter().zip(&o.outflow_mass_kg) {
+        text.push_str(&format!("{t},{m}\n"));
+    }
+    let p = dir.join("recovery.csv");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn recovers_known_a_b_and_a_second_fit_runs_no_simulation() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = Series::load(&recovery_data(dir.path())).unwrap();
+    let mix = MixBook::shipped().get("series2").unwrap();
+    let mut job = FitJob::new(data, mix, dir.path().join("cache"));
+    job.fidelity = Fidelity::Coarse;
+    job.dx_m = DX_M;
+    job.bounds = Bounds::default();
+    job.start_pa = Some([400.0, 2200.0]); // distant from TRUE_PA
+    job.max_iters = 25;
+    job.cost_tolerance_kg = 2e-3;
+    let (r, _) = calibrate::fit(&job, |_| {}).expect("fit");
+    let u = r.uncertainty.as_ref().expect("uncertainty");
+    eprintln!(
+        "recovery: a = {:.1} b = {:.1} cost {:.4} kg, {} evaluations, {} simulations; {}",
+        r.a_pa, r.b_pa, r.cost_kg, r.evaluations, r.simulations_run, u.verdict
+    );
+    match u.identifiable {
+        Identifiability::Both => {
+            let (sa, sb) = (
+                u.standard_error_a_pa.unwrap(),
+                u.standard_error_b_pa.unwrap(),
+            );
+            assert!(
+                (r.a_pa - TRUE_PA[0]).abs() <= (2.0 * sa).max(0.05 * TRUE_PA[0]),
+                "a = {} +- {sa}, true {}",
+                r.a_pa,
+                TRUE_PA[0]
+            );
+            assert!(
+                (r.b_pa - TRUE_PA[1]).abs() <= (2.0 * sb).max(0.05 * TRUE_PA[1]),
+                "b = {} +- {sb}, true {}",
+                r.b_pa,
+                TRUE_PA[1]
+            );
+        }
+        Identifiability::Combination => {
+            let c = &u.best_combination;
+            let truth = c.coef_a * TRUE_PA[0] + c.coef_b * TRUE_PA[1];
+            assert!(
+                (c.value_pa - truth).abs() <= (2.0 * c.standard_error_pa).max(0.05 * truth.abs()),
+                "combination {} a + {} b = {} +- {}, true {truth}",
+                c.coef_a,
+                c.coef_b,
+                c.value_pa,
+                c.standard_error_pa
+            );
+        }
+        Identifiability::Neither => panic!("nothing identifiable: {}", u.verdict),
+    }
+    // the same fit again: every simulation comes from the cache, the result is identical
+    let (r2, _) = calibrate::fit(&job, |_| {}).expect("second fit");
+    assert_eq!(r2.simulations_run, 0, "the second fit ran simulations");
+    assert!(r2.simulations_cached > 0);
+    assert_eq!(
+        (r2.a_pa.to_bits(), r2.b_pa.to_bits()),
+        (r.a_pa.to_bits(), r.b_pa.to_bits())
+    );
+    assert_eq!(r2.uncertainty, r.uncertainty);
+}
+
+fn fit_cli(text: &str) -> (i32, String, std::path::PathBuf, tempfile::TempDir) {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("bad.csv");
+    std::fs::write(&data, text).unwrap();
+    let out = dir.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_calib"))
+        .args([
+            "fit",
+            data.to_str().unwrap(),
+            "--mix",
+            "series2",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+            "--cache",
+            dir.path().join("cache").to_str().unwrap(),
+        ])
+        .output()
+        .expect("calib runs");
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        out,
+        dir,
+    )
+}
+
+#[test]
+fn bad_data_files_exit_2_naming_the_line() {
+    let cases = [
+        (
+            "time_s,mass_kg\n0,0\n0.5,1\n0.5,2\n",
+            "bad.csv:4",
+            "strictly increasing",
+        ),
+        (
+            "time_s,mass_kg\n0,0\n0.5,1\n0.4,2\n",
+            "bad.csv:4",
+            "strictly increasing",
+        ),
+        ("time_s,mass_kg\n0,0\n0.5,-1\n1,2\n", "bad.csv:3", ">= 0"),
+        ("time_s,mass_kg\n0,0\n0.5,inf\n1,2\n", "bad.csv:3", "finite"),
+        (
+            "time_s,mass_kg\n0,0\n0.5,1\n1,abc\n",
+            "bad.csv:4",
+            "two numbers",
+        ),
+        ("time_s,mass_kg\n0,0\n0.5,1,2\n1,2\n", "bad.csv:3", "two"),
+        (
+            "time_s,mass_kg\n0,0\n0.5,10\n1,2\n",
+            "bad.csv:4",
+            "non-decreasing",
+        ),
+        (
+            "# mix: series2\ntime_s,mass_kg\n0,0\n0.5,1\n",
+            "bad.csv",
+            "at least 3",
+        ),
+    ];
+    for (text, place, needle) in cases {
+        let (code, err, out, _d) = fit_cli(text);
+        assert_eq!(code, 2, "exit code for {text:?}; stderr: {err}");
+        assert!(err.contains(place), "message should name {place}: {err}");
+        assert!(err.contains(needle), "message should say `{needle}`: {err}");
+        assert!(!out.exists(), "nothing written for bad input");
+    }
+}
+
+#[test]
+fn bad_bounds_and_unknown_mix_exit_2() {
+    let good = "time_s,mass_kg\n0,0\n0.5,1\n1,2\n";
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("d.csv");
+    std::fs::write(&data, good).unwrap();
+    for extra in [
+        vec!["--mix", "nosuch"],
+        vec!["--mix", "series2", "--bounds", "a=5:1"],
+        vec!["--mix", "series2", "--bounds", "c=0:1"],
+        vec![], // no mix in the header nor on the command line
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_calib"))
+            .args(["fit", data.to_str().unwrap(), "--quiet"])
+            .args(&extra)
+            .args(["--cache", dir.path().join("cache").to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
