@@ -200,11 +200,14 @@ impl CostFunction for Problem<'_, '_> {
     }
 }
 
+/// Where progress lines go (shared with argmin's observer, which must be 'static).
+type ProgressSink = Arc<Mutex<dyn FnMut(&Progress) + Send>>;
+
 struct Observer {
     bounds: Bounds,
     evaluations: Arc<AtomicU64>,
     simulations: Arc<AtomicU64>,
-    sink: Arc<Mutex<dyn FnMut(&Progress) + Send>>,
+    sink: ProgressSink,
 }
 
 /// The unit-coordinate point of a solver's parameter (a vector, or a PSO particle).
@@ -267,7 +270,7 @@ pub fn fit(
     let base = job.base_case();
     base.scene().map_err(FitError::Case)?;
     let obj = Objective::new(&job.data, base.clone(), b, &cache);
-    let sink: Arc<Mutex<dyn FnMut(&Progress) + Send>> = Arc::new(Mutex::new(progress));
+    let sink: ProgressSink = Arc::new(Mutex::new(progress));
     let observer = Observer {
         bounds: b,
         evaluations: obj.evaluation_counter(),

@@ -182,7 +182,7 @@ impl ConcreteCase {
         s.fluid.density_kg_m3 = m.density();
         s.rheology = match self.material {
             Material::Vgm => RheologyConfig::Vgm(VgmParams {
-                restraint: self.restraint.then(|| Restraint {
+                restraint: self.restraint.then_some(Restraint {
                     enabled: true,
                     a_pa: m.restraint.a_pa,
                     b_pa: m.restraint.b_pa,
