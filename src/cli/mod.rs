@@ -5,7 +5,9 @@
 
 pub mod bench;
 pub mod concrete_sim;
+pub mod fit;
 pub mod merge;
+pub mod report;
 pub mod sim;
 pub mod sweep;
 
@@ -34,6 +36,10 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Assemble a study's tables from its case files; name the missing cases.
     Merge(merge::MergeArgs),
+    /// Fit the restraint's a and b to a V-funnel mass-time curve, with uncertainty.
+    Fit(fit::FitArgs),
+    /// Rerun the paper's results and check them: index.html, report.md, report.json.
+    Report(report::ReportArgs),
 }
 
 /// Error kinds that decide the exit code.
@@ -62,6 +68,8 @@ where
         Command::Bench(a) => bench::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => merge::run(a),
+        Command::Fit(a) => fit::run(a),
+        Command::Report(a) => report::run(a),
     }
 }
 

@@ -343,7 +343,7 @@ axis = [
         ph = fmt(&p.heat_phi)
     );
     let heat_map = timed(&mut stages, &format!("L-box theta_f x phi (dx = {} m)", p.lbox_dx_m), || {
-        let recs = run_study(&heat_study, &out.join("studies").join("theta_phi"), quiet)?;
+        let (recs, _) = run_study(&heat_study, &out.join("studies").join("theta_phi"), quiet)?;
         let (nt, np) = (p.heat_theta_f.len(), p.heat_phi.len());
         let mut grid = vec![vec![None; np]; nt];
         // grid order: theta_f slowest

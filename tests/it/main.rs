@@ -5,6 +5,7 @@ mod cli;
 mod collapse;
 mod concrete;
 mod determinism;
+mod fit;
 mod hydrostatic;
 mod outlet;
 mod poiseuille;
