@@ -282,15 +282,23 @@ pub fn checks(inp: &ReportInputs) -> Vec<Check> {
                 ("a", f.a_pa, f.se_a_pa, f.table_a_pa),
                 ("b", f.b_pa, f.se_b_pa, f.table_b_pa),
             ] {
+                // a value the data do not determine reproduces nothing, however wide its SE
+                let determined = se.is_some_and(|e| e <= 0.25 * table.abs());
                 let tol = (2.0 * se.unwrap_or(0.0)).max(0.10 * table.abs());
                 out.push(check(
                     &format!("fit.{}.{p}", s.mix),
-                    &format!("Fitted {p} of {} against Table 2", s.mix),
+                    &format!(
+                        "Fitted {p} of {} against Table 2 (SE {})",
+                        s.mix,
+                        se.map_or_else(|| "none".to_string(), |e| format!("{e:.3e} Pa"))
+                    ),
                     Some(v),
                     "Pa",
                     &format!("{table} Pa (Table 2, fitted by hand)"),
-                    &format!("within max(2 SE, 10 %) = {tol:.0} Pa"),
-                    |m| (m - table).abs() <= tol,
+                    &format!(
+                        "within max(2 SE, 10 %) = {tol:.3e} Pa, and determined: SE <= 25 % of it"
+                    ),
+                    |m| determined && (m - table).abs() <= tol,
                     0.05 * table.abs(),
                 ));
             }
