@@ -134,6 +134,14 @@ pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
         eprintln!("accepted as the reference: {}", a.reference.display());
     }
     if let Some(r) = reference {
+        if r.provenance.profile != current.provenance.profile {
+            return Err(bad(format!(
+                "{}: the reference is a {} report, the current one {}: compare like with like",
+                a.compare.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
+                r.provenance.profile,
+                current.provenance.profile
+            )));
+        }
         let regs = report::compare(&current, &r);
         if !regs.is_empty() {
             eprintln!(
