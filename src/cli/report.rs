@@ -108,7 +108,10 @@ fn read_report(p: &Path) -> anyhow::Result<Report> {
 }
 
 pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
-    let out = a.out.clone().unwrap_or_else(|| PathBuf::from("results/report"));
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results/report"));
     let reference = match &a.compare {
         Some(p) => Some(read_report(p)?),
         None => None,
@@ -137,7 +140,10 @@ pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
         if r.provenance.profile != current.provenance.profile {
             return Err(bad(format!(
                 "{}: the reference is a {} report, the current one {}: compare like with like",
-                a.compare.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
+                a.compare
+                    .as_ref()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_default(),
                 r.provenance.profile,
                 current.provenance.profile
             )));
@@ -147,7 +153,10 @@ pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
             eprintln!(
                 "{} regression(s) against {}:",
                 regs.len(),
-                a.compare.as_ref().map(|p| p.display().to_string()).unwrap_or_default()
+                a.compare
+                    .as_ref()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_default()
             );
             for g in &regs {
                 eprintln!("  {}: {}", g.id, g.what);
@@ -203,68 +212,72 @@ pub fn build(p: &Profile, out: &Path, quiet: bool) -> anyhow::Result<Report> {
     let mut vfunnel = Vec::new();
     for mix in ["series1", "series2"] {
         let data_path = PathBuf::from(format!("data/{mix}.csv"));
-        let got = timed(&mut stages, &format!("fit {mix} (dx = {} m)", p.vfunnel_dx_m), || {
-            let data = Series::load(&data_path)?;
-            let m = book.get(mix)?;
-            let (ta, tb) = (m.mix.restraint.a_pa, m.mix.restraint.b_pa);
-            let mut job = FitJob::new(data.clone(), m, out.join("cache").join("fit"));
-            job.dx_m = p.vfunnel_dx_m;
-            job.max_iters = p.fit_max_iters;
-            let quiet_line = quiet;
-            let (rep, curves) = calibrate::fit(&job, move |pr: &calibrate::Progress| {
-                if !quiet_line {
-                    eprintln!(
-                        "  fit {mix}: iteration {} evaluations {} best cost {:.4} kg",
-                        pr.iteration, pr.evaluations, pr.best_cost_kg
-                    );
-                }
-            })?;
-            let u = rep.uncertainty.as_ref();
-            let fit = FitSummary {
-                a_pa: rep.a_pa,
-                b_pa: rep.b_pa,
-                se_a_pa: u.and_then(|u| u.standard_error_a_pa),
-                se_b_pa: u.and_then(|u| u.standard_error_b_pa),
-                correlation: u.and_then(|u| u.correlation),
-                identifiability: u.map_or_else(
-                    || rep.uncertainty_error.clone().unwrap_or_default(),
-                    |u| u.verdict.clone(),
-                ),
-                cost_kg: rep.cost_kg,
-                evaluations: rep.evaluations as usize,
-                table_a_pa: ta,
-                table_b_pa: tb,
-            };
-            let status = format!(
-                "{} simulations run, {} from the cache",
-                rep.simulations_run, rep.simulations_cached
-            );
-            let series = VfunnelSeries {
-                mix: mix.into(),
-                data: Curve {
-                    time_s: data.time_s.clone(),
-                    value: data.mass_kg.clone(),
-                },
-                data_source: data
-                    .header
-                    .get("source")
-                    .cloned()
-                    .unwrap_or_else(|| data_path.display().to_string()),
-                b: Curve {
-                    time_s: curves.fitted.time_s.clone(),
-                    value: curves.fitted.outflow_mass_kg.clone(),
-                },
-                nb: Curve {
-                    time_s: curves.no_restraint.time_s.clone(),
-                    value: curves.no_restraint.outflow_mass_kg.clone(),
-                },
-                fill_mass_kg: curves.fitted.fill_mass_kg,
-                outflow_time_b_s: curves.fitted.outflow_time_s,
-                outflow_time_nb_s: curves.no_restraint.outflow_time_s,
-                fit: Some(fit),
-            };
-            Ok((series, status))
-        });
+        let got = timed(
+            &mut stages,
+            &format!("fit {mix} (dx = {} m)", p.vfunnel_dx_m),
+            || {
+                let data = Series::load(&data_path)?;
+                let m = book.get(mix)?;
+                let (ta, tb) = (m.mix.restraint.a_pa, m.mix.restraint.b_pa);
+                let mut job = FitJob::new(data.clone(), m, out.join("cache").join("fit"));
+                job.dx_m = p.vfunnel_dx_m;
+                job.max_iters = p.fit_max_iters;
+                let quiet_line = quiet;
+                let (rep, curves) = calibrate::fit(&job, move |pr: &calibrate::Progress| {
+                    if !quiet_line {
+                        eprintln!(
+                            "  fit {mix}: iteration {} evaluations {} best cost {:.4} kg",
+                            pr.iteration, pr.evaluations, pr.best_cost_kg
+                        );
+                    }
+                })?;
+                let u = rep.uncertainty.as_ref();
+                let fit = FitSummary {
+                    a_pa: rep.a_pa,
+                    b_pa: rep.b_pa,
+                    se_a_pa: u.and_then(|u| u.standard_error_a_pa),
+                    se_b_pa: u.and_then(|u| u.standard_error_b_pa),
+                    correlation: u.and_then(|u| u.correlation),
+                    identifiability: u.map_or_else(
+                        || rep.uncertainty_error.clone().unwrap_or_default(),
+                        |u| u.verdict.clone(),
+                    ),
+                    cost_kg: rep.cost_kg,
+                    evaluations: rep.evaluations as usize,
+                    table_a_pa: ta,
+                    table_b_pa: tb,
+                };
+                let status = format!(
+                    "{} simulations run, {} from the cache",
+                    rep.simulations_run, rep.simulations_cached
+                );
+                let series = VfunnelSeries {
+                    mix: mix.into(),
+                    data: Curve {
+                        time_s: data.time_s.clone(),
+                        value: data.mass_kg.clone(),
+                    },
+                    data_source: data
+                        .header
+                        .get("source")
+                        .cloned()
+                        .unwrap_or_else(|| data_path.display().to_string()),
+                    b: Curve {
+                        time_s: curves.fitted.time_s.clone(),
+                        value: curves.fitted.outflow_mass_kg.clone(),
+                    },
+                    nb: Curve {
+                        time_s: curves.no_restraint.time_s.clone(),
+                        value: curves.no_restraint.outflow_mass_kg.clone(),
+                    },
+                    fill_mass_kg: curves.fitted.fill_mass_kg,
+                    outflow_time_b_s: curves.fitted.outflow_time_s,
+                    outflow_time_nb_s: curves.no_restraint.outflow_time_s,
+                    fit: Some(fit),
+                };
+                Ok((series, status))
+            },
+        );
         if let Some(s) = got {
             vfunnel.push(s);
         }
@@ -292,9 +305,11 @@ axis = [
         end = p.lbox_end_s
     );
     let mut lbox = Vec::new();
-    if let Some(recs) = timed(&mut stages, &format!("L-box series x columns (dx = {} m)", p.lbox_dx_m), || {
-        run_study(&series_study, &out.join("studies").join("series"), quiet)
-    }) {
+    if let Some(recs) = timed(
+        &mut stages,
+        &format!("L-box series x columns (dx = {} m)", p.lbox_dx_m),
+        || run_study(&series_study, &out.join("studies").join("series"), quiet),
+    ) {
         for r in recs {
             let (Some(b), Some(nb)) = (&r.b, &r.nb) else {
                 continue;
@@ -350,30 +365,36 @@ axis = [
         th = fmt(&p.heat_theta_f),
         ph = fmt(&p.heat_phi)
     );
-    let heat_map = timed(&mut stages, &format!("L-box theta_f x phi (dx = {} m)", p.lbox_dx_m), || {
-        let (recs, _) = run_study(&heat_study, &out.join("studies").join("theta_phi"), quiet)?;
-        let (nt, np) = (p.heat_theta_f.len(), p.heat_phi.len());
-        let mut grid = vec![vec![None; np]; nt];
-        // grid order: theta_f slowest
-        for (k, r) in recs.iter().enumerate() {
-            if let (Some(b), Some(nb)) = (&r.b, &r.nb) {
-                let n = b.n_pass.len().min(nb.n_pass.len());
-                let m = (0..n).map(|i| nb.n_pass[i] - b.n_pass[i]).fold(f64::NEG_INFINITY, f64::max);
-                if k / np < nt {
-                    grid[k / np][k % np] = m.is_finite().then_some(m);
+    let heat_map = timed(
+        &mut stages,
+        &format!("L-box theta_f x phi (dx = {} m)", p.lbox_dx_m),
+        || {
+            let (recs, _) = run_study(&heat_study, &out.join("studies").join("theta_phi"), quiet)?;
+            let (nt, np) = (p.heat_theta_f.len(), p.heat_phi.len());
+            let mut grid = vec![vec![None; np]; nt];
+            // grid order: theta_f slowest
+            for (k, r) in recs.iter().enumerate() {
+                if let (Some(b), Some(nb)) = (&r.b, &r.nb) {
+                    let n = b.n_pass.len().min(nb.n_pass.len());
+                    let m = (0..n)
+                        .map(|i| nb.n_pass[i] - b.n_pass[i])
+                        .fold(f64::NEG_INFINITY, f64::max);
+                    if k / np < nt {
+                        grid[k / np][k % np] = m.is_finite().then_some(m);
+                    }
                 }
             }
-        }
-        Ok((
-            HeatMap {
-                mix: "series2".into(),
-                theta_f_rad: p.heat_theta_f.clone(),
-                phi_rad: p.heat_phi.clone(),
-                max_delta_n: grid,
-            },
-            "ok".to_string(),
-        ))
-    });
+            Ok((
+                HeatMap {
+                    mix: "series2".into(),
+                    theta_f_rad: p.heat_theta_f.clone(),
+                    phi_rad: p.heat_phi.clone(),
+                    max_delta_n: grid,
+                },
+                "ok".to_string(),
+            ))
+        },
+    );
     let inputs = ReportInputs {
         profile: p.name.into(),
         dx_m: p.vfunnel_dx_m,

@@ -86,8 +86,9 @@ pub struct SlipInputs<'a> {
 pub struct SlipBlock {
     pub normal: Vec3,
     pub drag: Real,
-    /// Whether the predicted velocity points into the wall (v* . n < 0): then the no-slip
-    /// term's normal-normal part resists it.
+    /// Whether the particle is closer to the wall than half a spacing and its predicted
+    /// velocity points into it (v* . n < 0): then the no-slip term's normal-normal part
+    /// resists it.
     pub approaching: bool,
 }
 
@@ -125,8 +126,12 @@ pub fn drag_blocks(inp: &SlipInputs<'_>, law: &WallLaw, out: &mut Vec<SlipBlock>
                     omega += vb * inp.kernel.w(x.norm());
                     nrm += x * (-nb.gf[k] * vb);
                 }
-                // exact normal: the gradient of the distance field (central differences)
+                // exact normal: the gradient of the distance field (central differences);
+                // "near": closer to the wall than half a spacing, where the lattice never puts
+                // a particle (without a distance field: always)
+                let mut near = true;
                 if let Some(df) = inp.distance {
+                    near = df.distance(inp.position[i], inp.time) < 0.5 * inp.spacing;
                     let (x, e, t) = (inp.position[i], 1e-3 * inp.spacing, inp.time);
                     let g = Vec3::new(
                         df.distance(x + Vec3::new(e, 0.0, 0.0), t)
@@ -152,7 +157,7 @@ pub fn drag_blocks(inp: &SlipInputs<'_>, law: &WallLaw, out: &mut Vec<SlipBlock>
                 *slot = SlipBlock {
                     normal: nv,
                     drag: inp.dt * area * (eta_s + tau_sy / vt.norm().max(v_c)),
-                    approaching: v.dot(nv) < 0.0,
+                    approaching: v.dot(nv) < 0.0 && near,
                 };
             }
         });
