@@ -158,7 +158,7 @@ fn study_as_a_slurm_job_array_matches_a_local_run() {
     }
     for k in 1..=2 {
         let log = std::fs::read_to_string(logs.join(format!("shard-{k}.out"))).unwrap();
-        assert!(log.contains(&format!("in shard ")), "shard {k} log: {log}");
+        assert!(log.contains("in shard "), "shard {k} log: {log}");
     }
     // a task that never finished its case: the case file is missing; resubmitting computes
     // only that case
