@@ -47,6 +47,9 @@ pub struct ReportArgs {
     /// Where --accept writes (default results/reference/report.json).
     #[arg(long, default_value = "results/reference/report.json")]
     pub reference: PathBuf,
+    /// Simulation cache of the fits (default OUT/cache/fit; `calib fit` uses results/cache).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
     #[arg(long, short)]
     pub quiet: bool,
 }
@@ -119,7 +122,8 @@ pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
     let current = match &a.current {
         Some(p) => read_report(p)?,
         None => {
-            let r = build(&Profile::of(a.profile), &out, a.quiet)?;
+            let cache = a.cache.clone().unwrap_or_else(|| out.join("cache").join("fit"));
+            let r = build(&Profile::of(a.profile), &out, &cache, a.quiet)?;
             write_all(&r, &out)?;
             eprintln!(
                 "report: {} of {} checks pass -> {}",
@@ -205,7 +209,7 @@ fn timed<T>(
 }
 
 /// Runs the stages of `p` (fits, studies) with caches under `out` and checks the results.
-pub fn build(p: &Profile, out: &Path, quiet: bool) -> anyhow::Result<Report> {
+pub fn build(p: &Profile, out: &Path, cache: &Path, quiet: bool) -> anyhow::Result<Report> {
     let t0 = Instant::now();
     let book = MixBook::shipped();
     let mut stages = Vec::new();
@@ -219,7 +223,7 @@ pub fn build(p: &Profile, out: &Path, quiet: bool) -> anyhow::Result<Report> {
                 let data = Series::load(&data_path)?;
                 let m = book.get(mix)?;
                 let (ta, tb) = (m.mix.restraint.a_pa, m.mix.restraint.b_pa);
-                let mut job = FitJob::new(data.clone(), m, out.join("cache").join("fit"));
+                let mut job = FitJob::new(data.clone(), m, cache.to_path_buf());
                 job.dx_m = p.vfunnel_dx_m;
                 job.max_iters = p.fit_max_iters;
                 let quiet_line = quiet;
