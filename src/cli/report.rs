@@ -122,7 +122,10 @@ pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
     let current = match &a.current {
         Some(p) => read_report(p)?,
         None => {
-            let cache = a.cache.clone().unwrap_or_else(|| out.join("cache").join("fit"));
+            let cache = a
+                .cache
+                .clone()
+                .unwrap_or_else(|| out.join("cache").join("fit"));
             let r = build(&Profile::of(a.profile), &out, &cache, a.quiet)?;
             write_all(&r, &out)?;
             eprintln!(
