@@ -31,7 +31,7 @@ fn recovery_data(dir: &std::path::Path) -> std::path::PathBuf {
     p
 }
 
-// Fails since the wall-slip correction of 13 Dec (commits 65abbd3 and after): Nelder-Mead
+// Fails since the wall-slip correction of 13 Dec (commits 65abbd3, c875db5): Nelder-Mead
 // stops in a local minimum of a rough cost landscape (cost 0.0047 kg where the truth has 0);
 // the combination it reports, -0.630 a + 0.777 b = -300 +- 19 Pa, is 2.9 SE from the true
 // -245 Pa. Kept, not loosened: run it with `cargo test --release -- --ignored`; issue 4 stays
@@ -194,4 +194,30 @@ fn bad_bounds_and_unknown_mix_exit_2() {
             String::from_utf8_lossy(&o.stderr)
         );
     }
+}
+
+/// The cache on its own (the recovery test above, which also checks it, is ignored): a second
+/// identical fit runs no simulation and gives bit-identical a, b and uncertainty.
+#[test]
+fn a_second_identical_fit_runs_no_simulation() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = Series::load(&recovery_data(dir.path())).unwrap();
+    let mix = MixBook::shipped().get("series2").unwrap();
+    let mut job = FitJob::new(data, mix, dir.path().join("cache"));
+    job.dx_m = 0.03;
+    job.max_iters = 2;
+    let (r, _) = calibrate::fit(&job, |_| {}).expect("fit");
+    assert!(r.simulations_run > 0);
+    let (r2, _) = calibrate::fit(&job, |_| {}).expect("second fit");
+    eprintln!(
+        "first fit: {} simulations; second: {} run, {} cached",
+        r.simulations_run, r2.simulations_run, r2.simulations_cached
+    );
+    assert_eq!(r2.simulations_run, 0, "the second fit ran simulations");
+    assert!(r2.simulations_cached > 0);
+    assert_eq!(
+        (r2.a_pa.to_bits(), r2.b_pa.to_bits()),
+        (r.a_pa.to_bits(), r.b_pa.to_bits())
+    );
+    assert_eq!(r2.uncertainty, r.uncertainty);
 }
