@@ -218,20 +218,7 @@ impl VFunnelSpec {
         let mut s = String::new();
         let _ = write!(
             s,
-            r#"name = "vfunnel"
-dx_m = {dx}
-h_over_dx = {h_over_dx}
-start_time_s = {start}
-end_time_s = {end}
-output_interval_s = 0.1
-
-[fluid]
-density_kg_m3 = 2300.0
-
-[rheology]
-model = "newtonian"
-viscosity_pa_s = 1.0
-
+            r#"{header}
 [stop]
 when_fluid_gone = true
 kinetic_energy_below_j = 1e-6
@@ -262,8 +249,7 @@ max_m = [{c}, {d}, {fill}]
 point_m = [0.0, 0.0, {zo}]
 normal = [0.0, 0.0, -1.0]
 "#,
-            start = -self.settle_s,
-            end = self.end_time_s,
+            header = scene_header("vfunnel", dx, h_over_dx, self.settle_s, self.end_time_s),
             a = -0.5 * wo,
             b = 0.5 * wo,
             c = 0.5 * wt,
@@ -456,20 +442,7 @@ impl LBoxSpec {
         let mut s = String::new();
         let _ = write!(
             s,
-            r#"name = "lbox"
-dx_m = {dx}
-h_over_dx = {h_over_dx}
-start_time_s = {start}
-end_time_s = {end}
-output_interval_s = 0.1
-
-[fluid]
-density_kg_m3 = 2300.0
-
-[rheology]
-model = "newtonian"
-viscosity_pa_s = 1.0
-
+            r#"{header}
 [[solid]]
 name = "lbox"
 kind = "prism"
@@ -487,8 +460,7 @@ corner_m = [{gx}, 0.0, 0.0]
 edge1_m = [0.0, {w}, 0.0]
 edge2_m = [0.0, 0.0, {gz}]
 "#,
-            start = -self.settle_s,
-            end = self.end_time_s,
+            header = scene_header("lbox", dx, h_over_dx, self.settle_s, self.end_time_s),
             gx = lt + 0.5 * t,
             gz = hr + t,
         );
@@ -560,6 +532,28 @@ max_speed_m_s = {vs}
             max_wall_distance_m: Some(0.5 * layout.gap_m.max(layout.wall_gap_m)),
         }]
     }
+}
+
+/// The top of a generated scene: name, resolution, times, and placeholder material (the case
+/// sets density and rheology on the parsed scene).
+fn scene_header(name: &str, dx: Real, h_over_dx: Real, settle_s: Real, end_s: Real) -> String {
+    format!(
+        r#"name = "{name}"
+dx_m = {dx}
+h_over_dx = {h_over_dx}
+start_time_s = {start}
+end_time_s = {end_s}
+output_interval_s = 0.1
+
+[fluid]
+density_kg_m3 = 2300.0
+
+[rheology]
+model = "newtonian"
+viscosity_pa_s = 1.0
+"#,
+        start = -settle_s
+    )
 }
 
 /// Parses the generated TOML into a validated scene named `origin`.

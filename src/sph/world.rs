@@ -818,6 +818,7 @@ impl World {
                 ell: self.wall_ell,
                 position: &self.fluid.x,
                 distance: self.distance.as_deref(),
+                wall_distance: &self.fluid.wall_distance,
                 time: self.time,
                 spacing: self.spacing,
             },

@@ -76,6 +76,9 @@ pub struct SlipInputs<'a> {
     /// without one the normal is the kernel-weighted direction away from the wall particles).
     pub position: &'a [Vec3],
     pub distance: Option<&'a dyn crate::sph::DistanceField>,
+    /// The distance of each particle to the nearest wall this step, m (the world's, computed
+    /// for the rheology from the same field at the same positions and time).
+    pub wall_distance: &'a [Real],
     pub time: Real,
     /// Particle spacing, m (the finite-difference step of the normal is 1e-3 of it).
     pub spacing: Real,
@@ -131,7 +134,7 @@ pub fn drag_blocks(inp: &SlipInputs<'_>, law: &WallLaw, out: &mut Vec<SlipBlock>
                 // a particle (without a distance field: always)
                 let mut near = true;
                 if let Some(df) = inp.distance {
-                    near = df.distance(inp.position[i], inp.time) < 0.5 * inp.spacing;
+                    near = inp.wall_distance[i] < 0.5 * inp.spacing;
                     let (x, e, t) = (inp.position[i], 1e-3 * inp.spacing, inp.time);
                     let g = Vec3::new(
                         df.distance(x + Vec3::new(e, 0.0, 0.0), t)
