@@ -220,7 +220,16 @@ pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
             report.termination
         );
         match (&report.uncertainty, &report.uncertainty_error) {
-            (Some(u), _) => eprintln!("{}", u.verdict),
+            (Some(u), _) => {
+                eprintln!("{}", u.verdict);
+                eprintln!(
+                    "residual sd {:.4} kg, set by {} (the simulation's jitter: {})",
+                    u.residual_sd_kg,
+                    u.residual_sd_from,
+                    u.jitter_sd_kg
+                        .map_or_else(|| "not measured".into(), |j| format!("{j:.4} kg"))
+                );
+            }
             (None, Some(m)) => eprintln!("no uncertainty: {m}"),
             _ => {}
         }

@@ -31,13 +31,13 @@ fn recovery_data(dir: &std::path::Path) -> std::path::PathBuf {
     p
 }
 
-// Fails since the wall-slip correction of 13 Dec (commits 65abbd3, c875db5): Nelder-Mead
-// stops in a local minimum of a rough cost landscape (cost 0.0047 kg where the truth has 0);
-// the combination it reports, -0.630 a + 0.777 b = -300 +- 19 Pa, is 2.9 SE from the true
-// -245 Pa. Kept, not loosened: run it with `cargo test --release -- --ignored`; issue 4 stays
-// open until it passes.
+// The data determine only a combination of a and b (the normal to the valley of the cost, close
+// to the direction of the restraint stress at the strain limit, gamma_f b - gamma_f^2 a with
+// gamma_f = 0.55); the fit lands on a point of that valley whose
+// curve differs from the data by one particle at one sample (cost 0.0047 kg), and the test
+// judges the combination reported, normal to the traced valley, against its standard error.
+// `cargo run --release --example recovery_coverage` runs this and eight more (truth, start).
 #[test]
-#[ignore = "fails: Nelder-Mead stops 2.9 SE from the true (a, b) combination (see the comment)"]
 fn recovers_known_a_b_and_a_second_fit_runs_no_simulation() {
     let dir = tempfile::tempdir().unwrap();
     let data = Series::load(&recovery_data(dir.path())).unwrap();
@@ -48,14 +48,23 @@ fn recovers_known_a_b_and_a_second_fit_runs_no_simulation() {
     job.bounds = Bounds::default();
     job.start_pa = Some([400.0, 2200.0]); // distant from TRUE_PA
                                           // converge well below the data's noise-free optimum (cost 0 at TRUE_PA): a loose simplex
-                                          // tolerance (2e-3 kg) stopped at a cost of 0.0115 kg, 3 SE from the truth
+                                          // tolerance (2e-3 kg) stopped at a cost of 0.0115 kg
     job.max_iters = 40;
     job.cost_tolerance_kg = 2e-4;
     let (r, _) = calibrate::fit(&job, |_| {}).expect("fit");
     let u = r.uncertainty.as_ref().expect("uncertainty");
     eprintln!(
-        "recovery: a = {:.1} b = {:.1} cost {:.4} kg, {} evaluations, {} simulations; {}",
-        r.a_pa, r.b_pa, r.cost_kg, r.evaluations, r.simulations_run, u.verdict
+        "recovery: a = {:.1} b = {:.1} cost {:.4} kg, {} evaluations, {} simulations; {}; \
+         residual sd {:.4} kg set by {} (jitter {:?} kg)",
+        r.a_pa,
+        r.b_pa,
+        r.cost_kg,
+        r.evaluations,
+        r.simulations_run,
+        u.verdict,
+        u.residual_sd_kg,
+        u.residual_sd_from,
+        u.jitter_sd_kg
     );
     match u.identifiable {
         Identifiability::Both => {
@@ -196,8 +205,9 @@ fn bad_bounds_and_unknown_mix_exit_2() {
     }
 }
 
-/// The cache on its own (the recovery test above, which also checks it, is ignored): a second
-/// identical fit runs no simulation and gives bit-identical a, b and uncertainty.
+/// The cache, cheaply (dx = 30 mm, 2 iterations): a second identical fit runs no simulation and
+/// gives bit-identical a, b and uncertainty; a longer fit (as one resumed after an interruption)
+/// starts from the shorter one's simulations and only runs the new ones.
 #[test]
 fn a_second_identical_fit_runs_no_simulation() {
     let dir = tempfile::tempdir().unwrap();
@@ -220,4 +230,26 @@ fn a_second_identical_fit_runs_no_simulation() {
         (r.a_pa.to_bits(), r.b_pa.to_bits())
     );
     assert_eq!(r2.uncertainty, r.uncertainty);
+    let mut longer = job.clone();
+    longer.max_iters = 4;
+    let (r3, _) = calibrate::fit(&longer, |_| {}).expect("longer fit");
+    eprintln!(
+        "longer fit: {} simulations run, {} cached",
+        r3.simulations_run, r3.simulations_cached
+    );
+    // the same longer fit from an empty cache: the same result, more simulations
+    let mut fresh = longer.clone();
+    fresh.cache_dir = dir.path().join("fresh-cache");
+    let (r4, _) = calibrate::fit(&fresh, |_| {}).expect("fresh longer fit");
+    assert_eq!(
+        (r3.a_pa.to_bits(), r3.b_pa.to_bits()),
+        (r4.a_pa.to_bits(), r4.b_pa.to_bits())
+    );
+    assert_eq!(r3.uncertainty, r4.uncertainty);
+    assert!(
+        r3.simulations_run < r4.simulations_run,
+        "resumed {} simulations, fresh {}",
+        r3.simulations_run,
+        r4.simulations_run
+    );
 }
