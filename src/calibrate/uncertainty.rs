@@ -38,7 +38,8 @@
 //!   (mean) bound width or more, nothing is identifiable (no valley is traced);
 //! - valley trace: stations at the optimum and 25 % of the mean bound width either side along
 //!   the local weak direction (shortened by factors of 0.8 until the scan across lies inside
-//!   the bounds); across each, offsets of -2..2 steps (the optimum itself left out of its own
+//!   the bounds; near a corner of the bounds, where no station of at least 2 steps allows
+//!   that, the farthest with at least 3 of its 5 points inside); across each, offsets of -2..2 steps (the optimum itself left out of its own
 //!   station); a least-squares parabola of the sum of squared residuals across, minimised;
 //!   the identifiable combination is the direction of the restraint stress at the strain limit,
 //!   gamma_f b - gamma_f^2 a (Eq. 12 for a particle whose restraint strain has reached its cap:
@@ -675,11 +676,26 @@ fn trace_valley(
                 .iter()
                 .all(|&k| b.contains(at(at(p, side * reach, v2), k * h, v1)))
         };
-        let mut reach = VALLEY_REACH * mean_width;
-        while reach >= 2.0 * h && !fits(reach) {
-            reach *= 0.8;
+        // else (near a corner of the bounds) the farthest with at least 3 points across
+        let partly = |reach: Real| {
+            VALLEY_ACROSS
+                .iter()
+                .filter(|&&k| b.contains(at(at(p, side * reach, v2), k * h, v1)))
+                .count()
+                >= 3
+        };
+        let mut found = None;
+        for ok in [&fits as &dyn Fn(Real) -> bool, &partly] {
+            let mut reach = VALLEY_REACH * mean_width;
+            while reach >= 2.0 * h && !ok(reach) {
+                reach *= 0.8;
+            }
+            if reach >= 2.0 * h {
+                found = Some(reach);
+                break;
+            }
         }
-        if reach >= 2.0 * h {
+        if let Some(reach) = found {
             centres.push(side * reach);
         }
     }
