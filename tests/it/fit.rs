@@ -31,12 +31,12 @@ fn recovery_data(dir: &std::path::Path) -> std::path::PathBuf {
     p
 }
 
-// The data determine only a combination of a and b (the normal to the valley of the cost, close
-// to the direction of the restraint stress at the strain limit, gamma_f b - gamma_f^2 a with
-// gamma_f = 0.55); the fit lands on a point of that valley whose
-// curve differs from the data by one particle at one sample (cost 0.0047 kg), and the test
-// judges the combination reported, normal to the traced valley, against its standard error.
-// `cargo run --release --example recovery_coverage` runs this and eight more (truth, start).
+// The data determine only a combination of a and b: the restraint stress at the strain limit,
+// gamma_f b - gamma_f^2 a (gamma_f = 0.55), the direction of the cost's valley. The fit lands on
+// a point of that valley whose curve differs from the data by one particle at one sample (cost
+// 0.0047 kg); the test judges the combination reported (the strain-limit one, which the traced
+// valley does not reject) against its standard error.
+// `cargo run --release --example recovery_coverage` runs this and eleven more (truth, start).
 #[test]
 fn recovers_known_a_b_and_a_second_fit_runs_no_simulation() {
     let dir = tempfile::tempdir().unwrap();
