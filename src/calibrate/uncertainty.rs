@@ -278,11 +278,7 @@ pub fn analyse(obj: &Objective<'_>, p: [Real; 2]) -> Result<Uncertainty, FitErro
     } else {
         [0.0, 1.0]
     };
-    let v1 = if v1[1] < 0.0 || (v1[1] == 0.0 && v1[0] < 0.0) {
-        [-v1[0], -v1[1]]
-    } else {
-        v1
-    };
+    let v1 = canonical(v1);
     let v2 = [-v1[1], v1[0]];
     let det = p_ * r_ - q_ * q_;
     let singular = !(det > 1e-12 * (p_ * r_).max(1e-300));
@@ -327,12 +323,7 @@ pub fn analyse(obj: &Objective<'_>, p: [Real; 2]) -> Result<Uncertainty, FitErro
             last.point[0] - first.point[0],
             last.point[1] - first.point[1],
         ]);
-        let w = [-direction[1], direction[0]];
-        let w = if w[1] < 0.0 || (w[1] == 0.0 && w[0] < 0.0) {
-            [-w[0], -w[1]]
-        } else {
-            w
-        };
+        let w = canonical([-direction[1], direction[0]]);
         let centre = st.iter().find(|(s, _)| s.along == 0.0).map(|(s, _)| s);
         let bend = centre.filter(|_| st.len() == 3).map(|c| {
             let d = [c.point[0] - first.point[0], c.point[1] - first.point[1]];
@@ -356,9 +347,9 @@ pub fn analyse(obj: &Objective<'_>, p: [Real; 2]) -> Result<Uncertainty, FitErro
         let se_along = if rises {
             let pts: Vec<(Real, Real)> = st.iter().map(|(s, _)| (s.along, s.ssr)).collect();
             let scale = pts.iter().map(|x| x.0.abs()).fold(0.0, Real::max);
-            parabola(&pts, scale)
-                .filter(|(c, _)| c[2] > 0.0)
-                .map(|(c, _)| (s2 / c[2]).sqrt())
+            Parabola::fit(&pts, scale)
+                .filter(|f| f.c[2] > 0.0)
+                .map(|f| (s2 / f.c[2]).sqrt())
         } else {
             None
         };
@@ -575,76 +566,78 @@ struct Station {
     lowest_cost: Real,
 }
 
-/// Least squares parabola y = c0 + c1 x + c2 x^2 (x scaled by `h`); None when singular.
-fn parabola(rows: &[(Real, Real)], h: Real) -> Option<([Real; 3], Option<Real>)> {
-    if rows.len() < 3 {
-        return None;
-    }
-    let mut m = vec![vec![0.0; 3]; 3];
-    let mut rhs = vec![0.0; 3];
-    for &(x, y) in rows {
-        let z = [1.0, x / h, (x / h) * (x / h)];
-        for i in 0..3 {
-            for j in 0..3 {
-                m[i][j] += z[i] * z[j];
-            }
-            rhs[i] += z[i] * y;
-        }
-    }
-    let c = cholesky_solve(&cholesky(&m)?, &rhs);
-    let c = [c[0], c[1] / h, c[2] / (h * h)];
-    let rss: Real = rows
-        .iter()
-        .map(|&(x, y)| (y - (c[0] + c[1] * x + c[2] * x * x)).powi(2))
-        .sum();
-    let dof = rows.len() - 3;
-    // the standard error of a fitted value, at the mean leverage 3 / m
-    let se = (dof > 0).then(|| (rss / dof as Real * 3.0 / rows.len() as Real).sqrt());
-    Some((c, se))
+/// A least squares parabola y = c0 + c1 x + c2 x^2.
+struct Parabola {
+    c: [Real; 3],
+    /// (Z^T Z)^-1 in the scaled variable x / h.
+    inv_scaled: Vec<Vec<Real>>,
+    h: Real,
+    /// Residual variance about the parabola (None: no degree of freedom).
+    sigma2: Option<Real>,
+    points: usize,
 }
 
-/// The standard error of the vertex -c1 / (2 c2) of the least squares parabola through `rows`
-/// (delta method, the scatter about the parabola as the noise); None without a minimum or a
-/// degree of freedom.
-fn vertex_se(rows: &[(Real, Real)], h: Real) -> Option<Real> {
-    let (c, _) = parabola(rows, h)?;
-    if !(c[2] > 0.0) || rows.len() <= 3 {
-        return None;
-    }
-    let mut m = vec![vec![0.0; 3]; 3];
-    for &(x, _) in rows {
-        let z = [1.0, x, x * x];
-        for i in 0..3 {
-            for j in 0..3 {
-                m[i][j] += z[i] * z[j];
+impl Parabola {
+    /// The fit through `rows` (x scaled by `h` for conditioning); None when singular.
+    fn fit(rows: &[(Real, Real)], h: Real) -> Option<Parabola> {
+        if rows.len() < 3 {
+            return None;
+        }
+        let mut m = vec![vec![0.0; 3]; 3];
+        let mut rhs = vec![0.0; 3];
+        for &(x, y) in rows {
+            let z = [1.0, x / h, (x / h) * (x / h)];
+            for i in 0..3 {
+                for j in 0..3 {
+                    m[i][j] += z[i] * z[j];
+                }
+                rhs[i] += z[i] * y;
             }
         }
-    }
-    // scaled for the factorisation, then back
-    let sc = [1.0, 1.0 / h, 1.0 / (h * h)];
-    let ms: Vec<Vec<Real>> = (0..3)
-        .map(|i| (0..3).map(|j| m[i][j] * sc[i] * sc[j]).collect())
-        .collect();
-    let l = cholesky(&ms)?;
-    let inv: Vec<Vec<Real>> = (0..3)
-        .map(|k| {
-            let e: Vec<Real> = (0..3).map(|i| if i == k { 1.0 } else { 0.0 }).collect();
-            cholesky_solve(&l, &e)
+        let l = cholesky(&m)?;
+        let c = cholesky_solve(&l, &rhs);
+        let c = [c[0], c[1] / h, c[2] / (h * h)];
+        let inv_scaled = (0..3)
+            .map(|k| {
+                let e: Vec<Real> = (0..3).map(|i| if i == k { 1.0 } else { 0.0 }).collect();
+                cholesky_solve(&l, &e)
+            })
+            .collect();
+        let rss: Real = rows
+            .iter()
+            .map(|&(x, y)| (y - (c[0] + c[1] * x + c[2] * x * x)).powi(2))
+            .sum();
+        let dof = rows.len() - 3;
+        Some(Parabola {
+            c,
+            inv_scaled,
+            h,
+            sigma2: (dof > 0).then(|| rss / dof as Real),
+            points: rows.len(),
         })
-        .collect();
-    let rss: Real = rows
-        .iter()
-        .map(|&(x, y)| (y - (c[0] + c[1] * x + c[2] * x * x)).powi(2))
-        .sum();
-    let sigma2 = rss / (rows.len() - 3) as Real;
-    let g = [0.0, -1.0 / (2.0 * c[2]), c[1] / (2.0 * c[2] * c[2])];
-    let mut var = 0.0;
-    for i in 1..3 {
-        for j in 1..3 {
-            var += g[i] * g[j] * sigma2 * inv[i][j] * sc[i] * sc[j];
-        }
     }
-    Some(var.max(0.0).sqrt())
+
+    /// The standard error of a fitted value, at the mean leverage 3 / m.
+    fn value_se(&self) -> Option<Real> {
+        self.sigma2
+            .map(|s2| (s2 * 3.0 / self.points as Real).sqrt())
+    }
+
+    /// The standard error of the vertex -c1 / (2 c2) (delta method, the scatter about the
+    /// parabola as the noise); None without a minimum or a degree of freedom.
+    fn vertex_se(&self) -> Option<Real> {
+        let c = self.c;
+        let s2 = self.sigma2.filter(|_| c[2] > 0.0)?;
+        let sc = [1.0, 1.0 / self.h, 1.0 / (self.h * self.h)];
+        let g = [0.0, -1.0 / (2.0 * c[2]), c[1] / (2.0 * c[2] * c[2])];
+        let mut var = 0.0;
+        for i in 1..3 {
+            for j in 1..3 {
+                var += g[i] * g[j] * s2 * self.inv_scaled[i][j] * sc[i] * sc[j];
+            }
+        }
+        Some(var.max(0.0).sqrt())
+    }
 }
 
 /// Traces the valley of the cost through the optimum `p` along the normal `v2` of `v1` (the
@@ -735,9 +728,10 @@ fn trace_valley(
                 }
             }
         }
-        let Some((c, se)) = parabola(&rows, h) else {
+        let Some(fit) = Parabola::fit(&rows, h) else {
             continue;
         };
+        let c = fit.c;
         let (tmin, tmax) = rows
             .iter()
             .fold((Real::INFINITY, Real::NEG_INFINITY), |(a, z), r| {
@@ -749,7 +743,7 @@ fn trace_valley(
             Some(v) => v.clamp(tmin, tmax),
             None => lowest.1,
         };
-        let across_se = inside.and_then(|_| vertex_se(&rows, h));
+        let across_se = inside.and_then(|_| fit.vertex_se());
         let ssr = (c[0] + c[1] * t_star + c[2] * t_star * t_star).max(0.0);
         let lowest_cost = scan.iter().map(|&(_, c)| c).fold(Real::INFINITY, Real::min);
         out.push((
@@ -757,7 +751,7 @@ fn trace_valley(
                 along: d,
                 point: at(q, t_star, v1),
                 ssr,
-                ssr_se: se,
+                ssr_se: fit.value_se(),
                 across_se,
                 lowest_cost,
             },
@@ -873,6 +867,15 @@ fn cholesky_solve(l: &[Vec<Real>], b: &[Real]) -> Vec<Real> {
         x[i] = s / l[i][i];
     }
     x
+}
+
+/// The sign of a direction that reports it: coef_b >= 0 (coef_a > 0 where coef_b = 0).
+fn canonical(v: [Real; 2]) -> [Real; 2] {
+    if v[1] < 0.0 || (v[1] == 0.0 && v[0] < 0.0) {
+        [-v[0], -v[1]]
+    } else {
+        v
+    }
 }
 
 fn normalise(v: [Real; 2]) -> [Real; 2] {
@@ -991,18 +994,21 @@ mod tests {
             .iter()
             .map(|&x: &Real| (x, 2.0 - 3.0 * x + 0.5 * x * x))
             .collect();
-        let (c, se) = parabola(&rows, 150.0).unwrap();
+        let f = Parabola::fit(&rows, 150.0).unwrap();
+        let c = f.c;
         assert!((c[0] - 2.0).abs() < 1e-6 && (c[1] + 3.0).abs() < 1e-9);
         assert!((c[2] - 0.5).abs() < 1e-12);
-        assert!(se.unwrap() < 1e-6);
+        assert!(f.value_se().unwrap() < 1e-6);
         // three points: exact, no degree of freedom for the scatter
-        let (_, se) = parabola(&rows[..3], 150.0).unwrap();
-        assert!(se.is_none());
+        assert!(Parabola::fit(&rows[..3], 150.0)
+            .unwrap()
+            .value_se()
+            .is_none());
         // a scattered one: a positive scatter
         let mut noisy = rows.clone();
         noisy[2].1 += 1000.0;
-        assert!(parabola(&noisy, 150.0).unwrap().1.unwrap() > 100.0);
-        assert!(parabola(&rows[..2], 150.0).is_none());
+        assert!(Parabola::fit(&noisy, 150.0).unwrap().value_se().unwrap() > 100.0);
+        assert!(Parabola::fit(&rows[..2], 150.0).is_none());
     }
 
     #[test]
