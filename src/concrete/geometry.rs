@@ -34,6 +34,9 @@ pub struct VFunnelSpec {
     /// Time at rest with the door shut before t = 0, s (>= 0).
     #[serde(default)]
     pub settle_s: Real,
+    /// Newtonian viscosity while settling, Pa s (default 100; see `rheology::settling`).
+    #[serde(default = "default_settle_viscosity")]
+    pub settle_viscosity_pa_s: Real,
     /// Simulated time after the opening, s (the run stops earlier once empty or at rest).
     pub end_time_s: Real,
 }
@@ -71,10 +74,21 @@ pub struct LBoxSpec {
     pub fill_height_m: Real,
     #[serde(default)]
     pub settle_s: Real,
+    /// Newtonian viscosity while settling, Pa s (default 100; see `rheology::settling`).
+    #[serde(default = "default_settle_viscosity")]
+    pub settle_viscosity_pa_s: Real,
     pub end_time_s: Real,
     /// Speed below which a particle between the gate and the first row counts as stopped, m/s.
     pub stopped_speed_m_s: Real,
     pub bars: BarsSpec,
+}
+
+/// 100 Pa s: about a tenth of the VGM's pre-failure viscosity at rest near the free surface
+/// (C_w1 / gammadot_f = 216 / 0.51 = 424 Pa s for series 2) and 1e2-1e3 below the one the
+/// over-dense lattice reaches, so the lattice packs within a few tenths of a second, while the
+/// motion this starts is damped within about rho L^2 / mu = 0.13 s across a 75 mm funnel.
+fn default_settle_viscosity() -> Real {
+    100.0
 }
 
 /// The resolved bar layout.
@@ -165,6 +179,7 @@ impl VFunnelSpec {
         non_negative("outlet_height_m", self.outlet_height_m)?;
         positive("fill_height_m", self.fill_height_m)?;
         non_negative("settle_s", self.settle_s)?;
+        positive("settle_viscosity_pa_s", self.settle_viscosity_pa_s)?;
         positive("end_time_s", self.end_time_s)?;
         if self.outlet_width_m >= self.top_width_m {
             return Err(gerr(
@@ -249,7 +264,14 @@ max_m = [{c}, {d}, {fill}]
 point_m = [0.0, 0.0, {zo}]
 normal = [0.0, 0.0, -1.0]
 "#,
-            header = scene_header("vfunnel", dx, h_over_dx, self.settle_s, self.end_time_s),
+            header = scene_header(
+                "vfunnel",
+                dx,
+                h_over_dx,
+                self.settle_s,
+                self.settle_viscosity_pa_s,
+                self.end_time_s
+            ),
             a = -0.5 * wo,
             b = 0.5 * wo,
             c = 0.5 * wt,
@@ -288,6 +310,7 @@ impl LBoxSpec {
         positive("trough_length_m", self.trough_length_m)?;
         positive("fill_height_m", self.fill_height_m)?;
         non_negative("settle_s", self.settle_s)?;
+        positive("settle_viscosity_pa_s", self.settle_viscosity_pa_s)?;
         positive("end_time_s", self.end_time_s)?;
         positive("stopped_speed_m_s", self.stopped_speed_m_s)?;
         if self.trough_height_m >= self.tower_height_m {
@@ -460,7 +483,14 @@ corner_m = [{gx}, 0.0, 0.0]
 edge1_m = [0.0, {w}, 0.0]
 edge2_m = [0.0, 0.0, {gz}]
 "#,
-            header = scene_header("lbox", dx, h_over_dx, self.settle_s, self.end_time_s),
+            header = scene_header(
+                "lbox",
+                dx,
+                h_over_dx,
+                self.settle_s,
+                self.settle_viscosity_pa_s,
+                self.end_time_s
+            ),
             gx = lt + 0.5 * t,
             gz = hr + t,
         );
@@ -536,7 +566,19 @@ max_speed_m_s = {vs}
 
 /// The top of a generated scene: name, resolution, times, and placeholder material (the case
 /// sets density and rheology on the parsed scene).
-fn scene_header(name: &str, dx: Real, h_over_dx: Real, settle_s: Real, end_s: Real) -> String {
+fn scene_header(
+    name: &str,
+    dx: Real,
+    h_over_dx: Real,
+    settle_s: Real,
+    settle_viscosity_pa_s: Real,
+    end_s: Real,
+) -> String {
+    let settling = if settle_s > 0.0 {
+        format!("\n[settling]\nuntil_s = 0.0\nviscosity_pa_s = {settle_viscosity_pa_s:?}\n")
+    } else {
+        String::new()
+    };
     format!(
         r#"name = "{name}"
 dx_m = {dx}
@@ -551,7 +593,7 @@ density_kg_m3 = 2300.0
 [rheology]
 model = "newtonian"
 viscosity_pa_s = 1.0
-"#,
+{settling}"#,
         start = -settle_s
     )
 }

@@ -4,10 +4,12 @@
 
 pub mod bingham;
 pub mod newtonian;
+pub mod settling;
 pub mod vgm;
 
 pub use bingham::{Bingham, Regularisation};
 pub use newtonian::Newtonian;
+pub use settling::Settling;
 pub use vgm::{Restraint, Vgm, VgmParams, ZoneBox};
 
 use crate::sph::{Real, Rheology};

@@ -297,10 +297,26 @@ impl SceneSpec {
             probes: self.probes.iter().map(build_probe).collect(),
             stop: self.stop_conditions(),
             distance: Some(geometry),
-            rheology: self.rheology.build(),
+            rheology: self.built_rheology(),
             params,
             start_time_s: self.start_time_s,
         })
+    }
+
+    /// The rheology, behind the settling phase when the scene has one that is not over at the
+    /// start.
+    fn built_rheology(&self) -> std::sync::Arc<dyn crate::sph::Rheology> {
+        let law = self.rheology.build();
+        match &self.settling {
+            Some(s) if self.start_time_s < s.until_s => {
+                std::sync::Arc::new(crate::rheology::Settling {
+                    inner: law,
+                    viscosity_pa_s: s.viscosity_pa_s,
+                    until_s: s.until_s,
+                })
+            }
+            _ => law,
+        }
     }
 
     /// Refuses, before anything is sampled or allocated, a scene whose fluid blocks would hold

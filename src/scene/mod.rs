@@ -317,6 +317,38 @@ max_m = [0.1, 0.1, 0.2]
         );
         let e = err(&column("").replace("viscosity_pa_s = 50.0", "viscosity_pa_s = -5.0"));
         assert!(e.contains("rheology.viscosity_pa_s"), "{e}");
+        let e = err(&column("[settling]\nviscosity_pa_s = 0.0"));
+        assert_eq!(
+            e,
+            "scene.toml: settling.viscosity_pa_s = 0: expected a finite value > 0"
+        );
+    }
+
+    #[test]
+    fn settling_wraps_the_rheology_only_while_it_lasts() {
+        let settled = build(&column(
+            "start_time_s = -0.5\n[settling]\nviscosity_pa_s = 7.0",
+        ));
+        let input = |time| crate::sph::RheologyInput {
+            position: Vec3::ZERO,
+            velocity: Vec3::ZERO,
+            strain_rate: crate::sph::Sym3::default(),
+            shear_rate: 1.0,
+            pressure: 0.0,
+            wall_distance: 1.0,
+            path_length: 0.0,
+            dt: 1e-3,
+            time,
+            rest_density: 2300.0,
+        };
+        let mu = |w: &WorldSetup, t| {
+            let mut st = w.rheology.initial_state();
+            w.rheology.apparent_viscosity(&input(t), &mut st)
+        };
+        assert_eq!((mu(&settled, -0.1), mu(&settled, 0.0)), (7.0, 50.0));
+        // a phase over before the start changes nothing
+        let late = build(&column("[settling]\nviscosity_pa_s = 7.0\nuntil_s = -1.0"));
+        assert_eq!(mu(&late, 0.0), 50.0);
     }
 
     #[test]

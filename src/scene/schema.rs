@@ -84,6 +84,9 @@ pub struct SceneSpec {
     /// Visco-plastic wall slip at every wall; default: no slip.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wall_slip: Option<WallSlipSpec>,
+    /// A settling phase before the rheology takes over (`[settling]`); default: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settling: Option<SettlingSpec>,
     /// Solver settings; every key optional (default: DFSPH with the solver's defaults).
     #[serde(default)]
     pub solver: SolverSpec,
@@ -106,6 +109,21 @@ pub struct SceneSpec {
     /// Measurements sampled at each output, `[[probe]]` tables.
     #[serde(default, rename = "probe", skip_serializing_if = "Vec::is_empty")]
     pub probes: Vec<ProbeSpec>,
+}
+
+/// `[settling]`: until `until_s` the fluid is Newtonian with `viscosity_pa_s` and the
+/// rheology's history is held at its initial state, so a lattice that does not fit its
+/// container packs itself at rest density before the material's law acts
+/// ([`crate::rheology::Settling`], which says why). Assumption of calib: an initial relaxation.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SettlingSpec {
+    /// End of the phase, s (default 0: the opening of the gates). Has effect only when
+    /// start_time_s < until_s.
+    #[serde(default)]
+    pub until_s: Real,
+    /// Newtonian viscosity while settling, Pa s (> 0).
+    pub viscosity_pa_s: Real,
 }
 
 /// `[wall_slip]`: the wall traction is tau_sy + eta_s v_slip once the material slips; below
@@ -697,6 +715,10 @@ impl SceneSpec {
             c.non_negative("wall_slip.yield_stress_pa", w.yield_stress_pa)?;
             c.non_negative("wall_slip.viscosity_pa_s_per_m", w.viscosity_pa_s_per_m)?;
             c.positive("wall_slip.creep_speed_m_s", w.creep_speed_m_s)?;
+        }
+        if let Some(st) = &self.settling {
+            c.finite("settling.until_s", st.until_s)?;
+            c.positive("settling.viscosity_pa_s", st.viscosity_pa_s)?;
         }
         self.validate_solver(&c)?;
         self.validate_domain(&c)?;

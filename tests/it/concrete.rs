@@ -121,3 +121,64 @@ fn lbox_restraint_holds_back_and_three_columns_pass_fewer() {
         }
     }
 }
+
+/// Median density over rest density and median pressure over the hydrostatic one (particles
+/// between 0.15 m and 0.5 m above the outlet's bottom, where the column is 7 to 30 spacings
+/// deep), at the first sample at or after `at_s`.
+fn packing_at(settle_s: f64, at_s: f64) -> (f64, f64) {
+    let m = MixBook::shipped().get("series2").unwrap();
+    let mut t = TestSpec::preset("jsce").unwrap();
+    if let TestSpec::Vfunnel(v) = &mut t {
+        v.settle_s = settle_s;
+        v.end_time_s = at_s + 0.05;
+    }
+    let mut got = None;
+    let mut hook = |w: &calib::sph::World, s: &calib::sph::Sample| {
+        if got.is_some() || s.time < at_s - 1e-9 {
+            return;
+        }
+        let f = &w.fluid;
+        let top = f.x.iter().map(|x| x[2]).fold(f64::NEG_INFINITY, f64::max);
+        let (rho0, g) = (w.rest_density(), 9.81);
+        let mut rho = Vec::new();
+        let mut p = Vec::new();
+        for i in 0..f.len() {
+            let z = f.x[i][2];
+            if (0.15..0.5).contains(&z) {
+                rho.push(f.rho[i] / rho0);
+                p.push(f.p[i] / (rho0 * g * (top - z)));
+            }
+        }
+        let median = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        got = Some((median(&mut rho), median(&mut p)));
+    };
+    let hooks = Hooks {
+        on_sample: Some(&mut hook),
+        ..Hooks::default()
+    };
+    ConcreteCase::new(t, m, true, 0.02)
+        .run(hooks)
+        .expect("V-funnel runs");
+    got.expect("a sample at the time")
+}
+
+/// The cause of the V-funnel's early jams (rheology/settling.rs): a lattice cut by the sloped
+/// walls starts over-dense, and the VGM's pressure-dependent strength keeps it so. After the
+/// shipped settling phase the fill opens at rest density under hydrostatic pressure.
+#[test]
+fn vfunnel_opens_at_rest_density_under_hydrostatic_pressure() {
+    let settled = packing_at(0.5, 0.0);
+    let unsettled = packing_at(0.0, 0.1);
+    eprintln!(
+        "settled, at the opening: rho/rho0 = {:.4}, p/p_hydrostatic = {:.3}; without settling, \
+         0.1 s after: {:.4}, {:.3}",
+        settled.0, settled.1, unsettled.0, unsettled.1
+    );
+    assert!((settled.0 - 1.0).abs() < 0.01, "{settled:?}");
+    assert!((0.8..1.3).contains(&settled.1), "{settled:?}");
+    // without it, the lattice is over-dense and the pressure several times hydrostatic
+    assert!(unsettled.0 > 1.03 && unsettled.1 > 3.0, "{unsettled:?}");
+}
