@@ -38,6 +38,8 @@ pub struct Series {
     pub line: Vec<usize>,
     /// `# key: value` comment lines, keys lower-cased.
     pub header: BTreeMap<String, String>,
+    /// The line (1-based) of each header key.
+    pub header_line: BTreeMap<String, usize>,
     /// Non-fatal findings (small mass decreases), each naming the line.
     pub warnings: Vec<String>,
     /// blake3 hex of the file's bytes.
@@ -116,6 +118,7 @@ impl Series {
             mass_kg: vec![],
             line: vec![],
             header: BTreeMap::new(),
+            header_line: BTreeMap::new(),
             warnings: vec![],
             hash: blake3::hash(text.as_bytes()).to_hex().to_string(),
         };
@@ -131,6 +134,7 @@ impl Series {
                 if let Some((k, v)) = c.split_once(':') {
                     let k = k.trim().to_lowercase();
                     if !k.is_empty() && !k.contains(' ') {
+                        s.header_line.insert(k.clone(), n);
                         s.header.insert(k, v.trim().to_string());
                     }
                 }

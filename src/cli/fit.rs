@@ -146,7 +146,15 @@ pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
             )))
         }
     };
-    let mix = book.get(&mix_name).map_err(|e| bad(e.to_string()))?;
+    let mix = book.get(&mix_name).map_err(|e| match &a.mix {
+        Some(_) => bad(format!("--mix {mix_name}: {e}")),
+        // the name came from the data file: say where
+        None => bad(format!(
+            "{}:{}: `# mix: {mix_name}`: {e}",
+            a.data.display(),
+            data.header_line.get("mix").copied().unwrap_or(0)
+        )),
+    })?;
     let bounds = Bounds::parse(&a.bounds).map_err(|e| bad(format!("--bounds: {e}")))?;
     let mut job = FitJob::new(data, mix, a.cache.clone());
     if let Some(note) = job.check_fill().map_err(|e| bad(e.to_string()))? {
@@ -175,6 +183,10 @@ pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(format!("fit-{name}")));
 
+    // fail before the first simulation, not after the last one
+    for (flag, dir) in [("--out", &out), ("--cache", &a.cache)] {
+        crate::output::check_writable(dir).map_err(|m| bad(format!("{flag} {m}")))?;
+    }
     let pb = if a.quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
     } else {
@@ -198,9 +210,10 @@ pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
     })
     .map_err(|e| match e {
         calibrate::FitError::Data(_) | calibrate::FitError::BadJob(_) => bad(e.to_string()),
-        calibrate::FitError::Case(crate::concrete::ConcreteError::Geometry(_)) => {
-            bad(e.to_string())
-        }
+        calibrate::FitError::Case(crate::concrete::ConcreteError::Geometry(_))
+        | calibrate::FitError::Case(crate::concrete::ConcreteError::Case(
+            crate::case::CaseError::Scene(_),
+        )) => bad(e.to_string()),
         e => anyhow::Error::new(e),
     })?;
     pb.finish_and_clear();

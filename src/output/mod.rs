@@ -39,6 +39,40 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     std::fs::rename(&tmp, path)
 }
 
+/// Checks, before any work, that files can be written into the folder `dir` (which need not
+/// exist yet: then into its nearest existing ancestor, where it would be created). Creates
+/// nothing that stays. The error names the path and gives the OS error once.
+pub fn check_writable(dir: &Path) -> Result<(), String> {
+    let mut probe = dir;
+    while !probe.as_os_str().is_empty() && !probe.exists() {
+        probe = probe.parent().unwrap_or(Path::new(""));
+    }
+    let probe = if probe.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        probe
+    };
+    if !probe.is_dir() {
+        return Err(format!(
+            "{}: {} is not a folder: expected a folder to write into",
+            dir.display(),
+            probe.display()
+        ));
+    }
+    let tmp = probe.join(format!(".calib-write-check-{}", std::process::id()));
+    match std::fs::File::create(&tmp) {
+        Ok(_) => {
+            std::fs::remove_file(&tmp).ok();
+            Ok(())
+        }
+        Err(e) => Err(format!(
+            "{}: cannot write into {} ({e}): expected a writable folder",
+            dir.display(),
+            probe.display()
+        )),
+    }
+}
+
 /// calib's version and the git commit it was built from (or "unknown").
 pub fn version() -> (&'static str, &'static str) {
     (

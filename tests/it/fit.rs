@@ -254,3 +254,61 @@ fn a_second_identical_fit_runs_no_simulation() {
         r4.simulations_run
     );
 }
+
+/// Fail early, nothing lost (issue 14): an `--out` or `--cache` that cannot be written, or a
+/// mix named in the data's header that the mixes file lacks, is an input error (exit 2) naming
+/// the path or the data file's line, before any simulation runs.
+#[test]
+fn unwritable_folders_and_a_missing_header_mix_fail_before_any_simulation() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("d.csv");
+    std::fs::write(
+        &data,
+        "# source: test\n# mix: nosuch\ntime_s,mass_kg\n0,0\n0.5,1\n1,2\n",
+    )
+    .unwrap();
+    let plain = dir.path().join("plain.txt");
+    std::fs::write(&plain, "a file, not a folder").unwrap();
+    let under_file = plain.join("sub");
+    let cache = dir.path().join("cache");
+    let out = dir.path().join("out");
+    let run = |extra: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_calib"))
+            .args(["fit", data.to_str().unwrap(), "--quiet"])
+            .args(extra)
+            .output()
+            .unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (s, c, u) = (
+        out.to_str().unwrap(),
+        cache.to_str().unwrap(),
+        under_file.to_str().unwrap(),
+    );
+    let (code, err) = run(&["--out", s, "--cache", c]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("d.csv:2") && err.contains("# mix: nosuch"),
+        "{err}"
+    );
+    assert!(err.contains("no mix named \"nosuch\""), "{err}");
+    for (flag, args) in [
+        ("--out", ["--mix", "series2", "--out", u, "--cache", c]),
+        ("--cache", ["--mix", "series2", "--out", s, "--cache", u]),
+    ] {
+        let (code, err) = run(&args);
+        assert_eq!(code, Some(2), "{flag}: {err}");
+        assert!(
+            err.contains(flag) && err.contains("plain.txt"),
+            "{flag}: {err}"
+        );
+        assert!(err.contains("not a folder"), "{flag}: {err}");
+    }
+    assert!(
+        !cache.exists() && !out.exists(),
+        "nothing simulated, nothing written"
+    );
+}
