@@ -14,12 +14,15 @@
 
 pub mod boundary;
 pub mod counters;
+pub mod fluid;
 pub mod kernel;
+pub mod linsolve;
 pub mod neighbors;
 pub mod pressure;
 pub mod reduce;
 pub mod rheology;
 pub mod setup;
+pub mod strain_rate;
 pub mod vec3;
 pub mod viscosity;
 pub mod world;

@@ -21,7 +21,9 @@
 //! high-frequency modes; the symmetric positive definite system is solved here by CG with the
 //! BK17 factor as Jacobi preconditioner, which converges for any h/dx.
 
-use super::Hood;
+use super::{Hood, PressureMethod, Stage};
+use crate::sph::fluid::{Fluid, ScalarWarm};
+use crate::sph::linsolve::{LinearSystem, Pcg, Stopping};
 use crate::sph::neighbors::PairList;
 use crate::sph::reduce;
 use crate::sph::setup::DfsphParams;
@@ -52,21 +54,27 @@ const REGULARISATION: Real = 0.01;
 /// Rounds of active-set update (a particle compressed by the correction joins the set).
 const ACTIVE_ROUNDS: usize = 3;
 
-#[derive(Default)]
+/// The DFSPH pressure method: its parameters, warm starts (registered in the fluid, so the
+/// neighbour sort and the outlets move them) and scratch.
 pub struct Dfsph {
+    params: DfsphParams,
+    /// kappa of the density solver and kappa_v of the divergence solver, m^2/s^2.
+    kappa: ScalarWarm,
+    kappa_v: ScalarWarm,
+    /// dt the divergence solver of this step used, s (0 if it did not run).
+    divergence_dt: Real,
+    /// Weight of kappa_v in the pressure of this step (dt_v / dt; 0 without the divergence
+    /// solve).
+    kappa_v_weight: Real,
     /// 1 / (|sum_j V gradW_ij + sum_b V_b gradW_ib|^2 + sum_j |V gradW_ij|^2), m^2 ([BK17] Eq. 8
     /// up to rho^2): the inverse diagonal of B B^T.
     factor: Vec<Real>,
     active: Vec<bool>,
     rate: Vec<Real>,
     res: Vec<Real>,
-    r: Vec<Real>,
-    z: Vec<Real>,
-    p: Vec<Real>,
-    ap: Vec<Real>,
-    dk: Vec<Real>,
     u: Vec<Vec3>,
     dv: Vec<Vec3>,
+    pcg: Pcg<Real>,
 }
 
 /// Outcome of one solve.
@@ -205,15 +213,6 @@ impl Dfsph {
             Kind::Density => params.density_tolerance,
             Kind::Divergence => params.divergence_tolerance,
         };
-        for b in [
-            &mut self.r,
-            &mut self.z,
-            &mut self.p,
-            &mut self.ap,
-            &mut self.dk,
-        ] {
-            b.resize(n, 0.0);
-        }
         self.u.resize(n, Vec3::ZERO);
         self.dv.resize(n, Vec3::ZERO);
         self.active.resize(n, false);
@@ -247,80 +246,30 @@ impl Dfsph {
         }
         let mut iterations = 0;
         let mut err = Real::INFINITY;
+        let stop = Stopping {
+            tolerance: tol,
+            min_iterations: params.min_iterations,
+            max_iterations: params.max_iterations,
+        };
         for _round in 0..ACTIVE_ROUNDS {
-            // r = res - dt^2 B B^T kappa  (restricted to active)
-            Self::grad(hood, kappa, volume, &mut self.u);
-            Self::div(hood, &self.u, volume, &mut self.ap);
-            let eps = REGULARISATION;
-            {
-                let (res, ap, act, f) = (&self.res, &self.ap, &self.active, &self.factor);
-                let k0: &[Real] = kappa;
-                self.r.par_iter_mut().enumerate().for_each(|(i, r)| {
-                    *r = if act[i] {
-                        res[i] - dt2 * (ap[i] + eps * k0[i] / f[i])
-                    } else {
-                        0.0
-                    }
-                });
-            }
-            let inv_n = 1.0 / n as Real;
-            let mean_abs = |r: &[Real]| reduce::sum(r.len(), |i| r[i].abs()) * inv_n;
-            let mut cur = mean_abs(&self.r);
-            if cur > tol || iterations < params.min_iterations {
-                let (f, act) = (&self.factor, &self.active);
-                let precond = |r: &[Real], z: &mut [Real]| {
-                    z.par_iter_mut().enumerate().for_each(|(i, z)| {
-                        *z = if act[i] {
-                            r[i] * f[i] / ((1.0 + eps) * dt2)
-                        } else {
-                            0.0
-                        }
-                    });
-                };
-                precond(&self.r, &mut self.z);
-                self.p.copy_from_slice(&self.z);
-                let mut rz = reduce::sum(n, |i| self.r[i] * self.z[i]);
-                while iterations < params.max_iterations {
-                    iterations += 1;
-                    Self::grad(hood, &self.p, volume, &mut self.u);
-                    Self::div(hood, &self.u, volume, &mut self.ap);
-                    {
-                        let (act, p) = (&self.active, &self.p);
-                        self.ap.par_iter_mut().enumerate().for_each(|(i, a)| {
-                            *a = if act[i] {
-                                dt2 * (*a + eps * p[i] / f[i])
-                            } else {
-                                0.0
-                            }
-                        });
-                    }
-                    let pap = reduce::sum(n, |i| self.p[i] * self.ap[i]);
-                    if !(pap > 0.0) {
-                        break;
-                    }
-                    let alpha = rz / pap;
-                    kappa
-                        .par_iter_mut()
-                        .zip(self.p.par_iter())
-                        .for_each(|(k, &p)| *k += alpha * p);
-                    self.r
-                        .par_iter_mut()
-                        .zip(self.ap.par_iter())
-                        .for_each(|(r, &a)| *r -= alpha * a);
-                    cur = mean_abs(&self.r);
-                    if cur <= tol && iterations >= params.min_iterations {
-                        break;
-                    }
-                    precond(&self.r, &mut self.z);
-                    let rz_new = reduce::sum(n, |i| self.r[i] * self.z[i]);
-                    let beta = rz_new / rz;
-                    rz = rz_new;
-                    self.p
-                        .par_iter_mut()
-                        .zip(self.z.par_iter())
-                        .for_each(|(p, &z)| *p = z + beta * *p);
-                }
-            }
+            // CG on dt^2 (B B^T + eps diag) kappa = res, restricted to the active set
+            let (res, act) = (&self.res, &self.active);
+            let mut sys = Operator {
+                hood,
+                volume,
+                dt2,
+                active: act,
+                factor: &self.factor,
+                u: &mut self.u,
+                inv_n: 1.0 / n as Real,
+            };
+            self.pcg.solve(
+                &mut sys,
+                kappa,
+                |i, ak| if act[i] { res[i] - ak } else { 0.0 },
+                &stop,
+                &mut iterations,
+            );
             // Apply the correction and re-evaluate everywhere.
             Self::grad(hood, kappa, volume, &mut self.dv);
             let mut vc: Vec<Vec3> = Vec::new();
@@ -400,6 +349,143 @@ impl Dfsph {
             dt,
             volume,
         )
+    }
+}
+
+/// The pressure system dt^2 (B B^T + eps diag) kappa on the active set (the identity's zero
+/// elsewhere), with the BK17 factor as Jacobi preconditioner.
+struct Operator<'a> {
+    hood: &'a Hood<'a>,
+    volume: Real,
+    dt2: Real,
+    active: &'a [bool],
+    factor: &'a [Real],
+    /// Scratch: B^T x.
+    u: &'a mut Vec<Vec3>,
+    inv_n: Real,
+}
+
+impl LinearSystem<Real> for Operator<'_> {
+    fn apply(&mut self, x: &[Real], out: &mut [Real]) {
+        Dfsph::grad(self.hood, x, self.volume, self.u);
+        Dfsph::div(self.hood, self.u, self.volume, out);
+        let (act, f, dt2, eps) = (self.active, self.factor, self.dt2, REGULARISATION);
+        out.par_iter_mut().enumerate().for_each(|(i, a)| {
+            *a = if act[i] {
+                dt2 * (*a + eps * x[i] / f[i])
+            } else {
+                0.0
+            }
+        });
+    }
+    fn precondition(&self, r: &[Real], z: &mut [Real]) {
+        let (act, f, dt2, eps) = (self.active, self.factor, self.dt2, REGULARISATION);
+        z.par_iter_mut().enumerate().for_each(|(i, z)| {
+            *z = if act[i] {
+                r[i] * f[i] / ((1.0 + eps) * dt2)
+            } else {
+                0.0
+            }
+        });
+    }
+    /// The mean absolute residual over all particles.
+    fn measure(&self, r: &[Real]) -> Real {
+        reduce::sum(r.len(), |i| r[i].abs()) * self.inv_n
+    }
+}
+
+impl Dfsph {
+    /// The method with `params`, its warm starts registered in `fluid`.
+    pub fn new(params: DfsphParams, fluid: &mut Fluid) -> Dfsph {
+        Dfsph {
+            params,
+            kappa: fluid.register_scalar(),
+            kappa_v: fluid.register_scalar(),
+            divergence_dt: 0.0,
+            kappa_v_weight: 0.0,
+            factor: Vec::new(),
+            active: Vec::new(),
+            rate: Vec::new(),
+            res: Vec::new(),
+            u: Vec::new(),
+            dv: Vec::new(),
+            pcg: Pcg::default(),
+        }
+    }
+}
+
+impl PressureMethod for Dfsph {
+    fn sums_density(&self) -> bool {
+        true
+    }
+
+    fn divergence_stage(
+        &mut self,
+        stage: &Stage<'_>,
+        fluid: &mut Fluid,
+        last_dt: Real,
+    ) -> SolveStats {
+        self.compute_factors(&stage.hood, stage.volume());
+        self.divergence_dt = 0.0;
+        if !(last_dt > 0.0) {
+            return SolveStats::default();
+        }
+        self.divergence_dt = last_dt;
+        if !self.params.divergence_solver {
+            return SolveStats::default();
+        }
+        let params = self.params.clone();
+        let kappa_v = fluid.warm.scalar_mut(self.kappa_v);
+        self.divergence_solve(
+            &stage.hood,
+            &params,
+            &mut fluid.v,
+            stage.normalised_density,
+            kappa_v,
+            last_dt,
+            stage.volume(),
+        )
+    }
+
+    fn pressure_stage(&mut self, stage: &Stage<'_>, fluid: &mut Fluid, dt: Real) -> SolveStats {
+        let params = self.params.clone();
+        let kappa = fluid.warm.scalar_mut(self.kappa);
+        let st = self.pressure_solve(
+            &stage.hood,
+            &params,
+            &mut fluid.v,
+            stage.normalised_density,
+            kappa,
+            dt,
+            stage.volume(),
+        );
+        // Both solvers act as pressure over this step: dv = -dt B^T (kappa + kappa_v dt_v/dt).
+        let inv = 1.0 / stage.rest_density;
+        let wv = if params.divergence_solver && self.divergence_dt > 0.0 {
+            self.divergence_dt / dt
+        } else {
+            0.0
+        };
+        self.kappa_v_weight = wv;
+        let (rho, kap, kv) = (
+            &fluid.rho,
+            fluid.warm.scalar(self.kappa),
+            fluid.warm.scalar(self.kappa_v),
+        );
+        fluid
+            .p
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, p)| *p = (kap[i] + wv * kv[i]) * rho[i] * rho[i] * inv);
+        st
+    }
+
+    fn wall_kappa(&self, fluid: &Fluid, i: usize, _rest_density: Real) -> (Real, Real) {
+        let (kap, kv) = (
+            fluid.warm.scalar(self.kappa),
+            fluid.warm.scalar(self.kappa_v),
+        );
+        (WALL_MIRROR, kap[i] + self.kappa_v_weight * kv[i])
     }
 }
 

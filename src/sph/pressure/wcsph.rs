@@ -9,18 +9,30 @@
 //!
 //! Continuity (Eq. 4 [Li2019]) integrates the density; p = c0^2 (rho - rho0) (linear EOS).
 
-use super::Hood;
+use super::{Hood, PressureMethod, SolveStats, Stage};
+use crate::sph::fluid::Fluid;
 use crate::sph::neighbors::PairList;
+use crate::sph::reduce;
 use crate::sph::setup::WcsphParams;
 use crate::sph::{Real, Vec3};
+use rayon::prelude::*;
 
-#[derive(Default)]
+/// The WCSPH pressure method: its parameters and the rates of the last step.
 pub struct Wcsph {
+    params: WcsphParams,
     pub drho: Vec<Real>,
     pub accel: Vec<Vec3>,
 }
 
 impl Wcsph {
+    pub fn new(params: WcsphParams) -> Wcsph {
+        Wcsph {
+            params,
+            drho: Vec::new(),
+            accel: Vec::new(),
+        }
+    }
+
     /// Pressure from the equation of state, Pa.
     pub fn pressure(params: &WcsphParams, rho: Real, rho0: Real) -> Real {
         params.sound_speed_m_s * params.sound_speed_m_s * (rho - rho0)
@@ -73,5 +85,61 @@ impl Wcsph {
             }
             a
         });
+    }
+}
+
+impl PressureMethod for Wcsph {
+    fn sums_density(&self) -> bool {
+        false
+    }
+
+    /// The acoustic limit dt <= cfl_acoustic h / (c0 + v_max).
+    fn max_dt(&self, smoothing_length: Real, max_speed: Real) -> Option<Real> {
+        let p = &self.params;
+        Some(p.cfl_acoustic * smoothing_length / (p.sound_speed_m_s + max_speed))
+    }
+
+    /// Pressure from the EOS, v += dt a_p, rho += dt drho/dt.
+    fn pressure_stage(&mut self, stage: &Stage<'_>, fluid: &mut Fluid, dt: Real) -> SolveStats {
+        let rho0 = stage.rest_density;
+        let params = self.params.clone();
+        fluid
+            .p
+            .par_iter_mut()
+            .zip(fluid.rho.par_iter())
+            .for_each(|(pr, &r)| *pr = Wcsph::pressure(&params, r, rho0));
+        self.rates(
+            &stage.hood,
+            &params,
+            &fluid.rho,
+            &fluid.p,
+            &fluid.v,
+            stage.mass,
+            rho0,
+            stage.smoothing_length,
+        );
+        let (a, d) = (&self.accel, &self.drho);
+        fluid
+            .v
+            .par_iter_mut()
+            .zip(a.par_iter())
+            .for_each(|(v, &a)| *v += a * dt);
+        fluid
+            .rho
+            .par_iter_mut()
+            .zip(d.par_iter())
+            .for_each(|(r, &d)| *r += d * dt);
+        let n = fluid.len();
+        let rho = &fluid.rho;
+        let error = reduce::sum(n, |i| (rho[i] / rho0 - 1.0).abs()) / n.max(1) as Real;
+        SolveStats {
+            iterations: 0,
+            error,
+        }
+    }
+
+    fn wall_kappa(&self, fluid: &Fluid, i: usize, rest_density: Real) -> (Real, Real) {
+        let (p, rho) = (fluid.p[i], fluid.rho[i]);
+        (1.0, rest_density * p / (rho * rho))
     }
 }

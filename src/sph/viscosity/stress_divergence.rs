@@ -46,8 +46,9 @@
 //! layer 4.9 % of u_max (7.2 % at f = 0, a zigzag); Bingham plug half-width +5 %.
 
 use super::wall_slip::SlipBlock;
+use crate::sph::linsolve::{self, LinearSystem, Pcg};
 use crate::sph::neighbors::PairList;
-use crate::sph::reduce::{self, CHUNK};
+use crate::sph::reduce::CHUNK;
 use crate::sph::setup::ViscosityParams;
 use crate::sph::{Real, Sym3, Vec3};
 use rayon::prelude::*;
@@ -102,15 +103,7 @@ pub struct StressDivergence {
     t: Vec<Mat3>,
     precond: Vec<Sym3>,
     rhs: Vec<Vec3>,
-    r: Vec<Vec3>,
-    z: Vec<Vec3>,
-    p: Vec<Vec3>,
-    ap: Vec<Vec3>,
-}
-
-#[inline(always)]
-fn dot3(a: &[Vec3], b: &[Vec3]) -> Real {
-    reduce::sum(a.len(), |i| a[i].dot(b[i]))
+    pcg: Pcg<Vec3>,
 }
 
 #[inline(always)]
@@ -160,84 +153,16 @@ impl StressDivergence {
         }
         let m = sys.mass;
         self.assemble(sys, params);
-        for buf in [
-            &mut self.rhs,
-            &mut self.r,
-            &mut self.z,
-            &mut self.p,
-            &mut self.ap,
-        ] {
-            buf.resize(n, Vec3::ZERO);
-        }
-        self.rhs
-            .par_iter_mut()
-            .zip(v.par_iter())
-            .for_each(|(b, &vs)| *b = vs * m);
-        v.par_iter_mut()
-            .zip(dv.par_iter())
-            .for_each(|(x, &d)| *x += d);
-        let bnorm = dot3(&self.rhs, &self.rhs).sqrt();
-        if !(bnorm > 0.0) {
-            v.par_iter_mut().for_each(|x| *x = Vec3::ZERO);
-            dv.par_iter_mut().for_each(|x| *x = Vec3::ZERO);
-            return (0, 0.0);
-        }
-        let pv = std::mem::take(&mut self.ap);
-        self.ap = self.apply_into(sys, v, pv);
-        self.r
-            .par_iter_mut()
-            .zip(self.rhs.par_iter().zip(self.ap.par_iter()))
-            .for_each(|(r, (&b, &a))| *r = b - a);
-        let mut res = dot3(&self.r, &self.r).sqrt() / bnorm;
-        let mut it = 0;
-        if res > params.tolerance {
-            self.precondition();
-            self.p.copy_from_slice(&self.z);
-            let mut rz = dot3(&self.r, &self.z);
-            while it < params.max_iterations {
-                it += 1;
-                let ap = std::mem::take(&mut self.ap);
-                let pv = std::mem::take(&mut self.p);
-                self.ap = self.apply_into(sys, &pv, ap);
-                self.p = pv;
-                let pap = dot3(&self.p, &self.ap);
-                if !(pap > 0.0) {
-                    break;
-                }
-                let alpha = rz / pap;
-                v.par_iter_mut()
-                    .zip(self.p.par_iter())
-                    .for_each(|(x, &p)| *x += p * alpha);
-                self.r
-                    .par_iter_mut()
-                    .zip(self.ap.par_iter())
-                    .for_each(|(r, &a)| *r -= a * alpha);
-                res = dot3(&self.r, &self.r).sqrt() / bnorm;
-                if res <= params.tolerance {
-                    break;
-                }
-                self.precondition();
-                let rz_new = dot3(&self.r, &self.z);
-                let beta = rz_new / rz;
-                rz = rz_new;
-                self.p
-                    .par_iter_mut()
-                    .zip(self.z.par_iter())
-                    .for_each(|(p, &z)| *p = z + *p * beta);
-            }
-        }
-        let inv_m = 1.0 / m;
-        dv.par_iter_mut()
-            .zip(v.par_iter().zip(self.rhs.par_iter()))
-            .for_each(|(d, (&x, &b))| *d = x - b * inv_m);
-        (it, res)
-    }
-
-    fn precondition(&mut self) {
-        self.z
-            .par_iter_mut()
-            .zip(self.precond.par_iter().zip(self.r.par_iter()))
-            .for_each(|(z, (p, &r))| *z = p.mul_vec(r));
+        let mut op = Operator {
+            sys,
+            weight: &self.weight,
+            wf: &self.wf,
+            kf: &self.kf,
+            wall: &self.wall,
+            precond: &self.precond,
+            t: &mut self.t,
+        };
+        super::solve_velocity(&mut op, &mut self.pcg, &mut self.rhs, m, params, v, dv)
     }
 
     /// Pair weights, particle weights, slip blocks and the block-Jacobi preconditioner.
@@ -357,10 +282,52 @@ impl StressDivergence {
             });
     }
 
-    /// out = (M + dt K) x, in two gather passes; `out` is a reused buffer.
-    fn apply_into(&mut self, sys: &StressSystem<'_>, x: &[Vec3], mut out: Vec<Vec3>) -> Vec<Vec3> {
+    /// Test and diagnostic access: K x (the viscous operator without the mass term, dt
+    /// included), on the system's current neighbourhoods.
+    pub fn operator_times(
+        &mut self,
+        sys: &StressSystem<'_>,
+        params: &ViscosityParams,
+        x: &[Vec3],
+    ) -> Vec<Vec3> {
+        self.assemble(sys, params);
+        let mut out = vec![Vec3::ZERO; x.len()];
+        Operator {
+            sys,
+            weight: &self.weight,
+            wf: &self.wf,
+            kf: &self.kf,
+            wall: &self.wall,
+            precond: &self.precond,
+            t: &mut self.t,
+        }
+        .apply(x, &mut out);
+        for (o, &xi) in out.iter_mut().zip(x) {
+            *o -= xi * sys.mass;
+        }
+        out
+    }
+}
+
+/// The system matrix m I + dt K of one solve ([`StressDivergence::assemble`]'s arrays), with
+/// its block-Jacobi preconditioner.
+struct Operator<'a> {
+    sys: &'a StressSystem<'a>,
+    weight: &'a [Real],
+    wf: &'a [Vec<Real>],
+    kf: &'a [Vec<Real>],
+    wall: &'a [Sym3],
+    precond: &'a [Sym3],
+    /// Scratch of the first pass: T_i per particle.
+    t: &'a mut Vec<Mat3>,
+}
+
+impl LinearSystem<Vec3> for Operator<'_> {
+    /// out = (M + dt K) x, in two gather passes.
+    fn apply(&mut self, x: &[Vec3], out: &mut [Vec3]) {
+        let sys = self.sys;
         let m = sys.mass;
-        let (weight, wf) = (&self.weight, &self.wf);
+        let (weight, wf) = (self.weight, self.wf);
         let op = sys.strain;
         // pass 1: T_i = W_i sym(L_i) C_i
         self.t
@@ -411,8 +378,7 @@ impl StressDivergence {
                 }
             });
         // pass 2: (K x)_k = -V_k sum_i gf_ki T_i x_ki - T_k E_k (+ stabiliser, slip blocks)
-        let (t, kf, wall, rho) = (&self.t, &self.kf, &self.wall, sys.density);
-        out.resize(x.len(), Vec3::ZERO);
+        let (t, kf, wall, rho) = (&*self.t, self.kf, self.wall, sys.density);
         out.par_chunks_mut(CHUNK).enumerate().for_each(|(ci, oc)| {
             let fc = &sys.fluid.chunks[ci];
             let kfc = &kf[ci];
@@ -436,22 +402,13 @@ impl StressDivergence {
                 *o = acc;
             }
         });
-        out
     }
-
-    /// Test and diagnostic access: K x (the viscous operator without the mass term, dt
-    /// included), on the system's current neighbourhoods.
-    pub fn operator_times(
-        &mut self,
-        sys: &StressSystem<'_>,
-        params: &ViscosityParams,
-        x: &[Vec3],
-    ) -> Vec<Vec3> {
-        self.assemble(sys, params);
-        let mut out = self.apply_into(sys, x, Vec::new());
-        for (o, &xi) in out.iter_mut().zip(x) {
-            *o -= xi * sys.mass;
-        }
-        out
+    fn precondition(&self, r: &[Vec3], z: &mut [Vec3]) {
+        z.par_iter_mut()
+            .zip(self.precond.par_iter().zip(r.par_iter()))
+            .for_each(|(z, (p, &r))| *z = p.mul_vec(r));
+    }
+    fn measure(&self, r: &[Vec3]) -> Real {
+        linsolve::dot(r, r).sqrt()
     }
 }

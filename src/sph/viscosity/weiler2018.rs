@@ -15,8 +15,9 @@
 //! The initial guess is warm-started with last step's correction v - v* [Weiler2018, Sec. 4.3].
 
 use super::wall_slip::SlipBlock;
+use crate::sph::linsolve::{self, LinearSystem, Pcg};
 use crate::sph::neighbors::PairList;
-use crate::sph::reduce::{self, CHUNK};
+use crate::sph::reduce::CHUNK;
 use crate::sph::setup::ViscosityParams;
 use crate::sph::{Real, Sym3, Vec3};
 use rayon::prelude::*;
@@ -35,10 +36,7 @@ pub struct Weiler2018 {
     wall: Vec<Sym3>,
     precond: Vec<Sym3>,
     rhs: Vec<Vec3>,
-    r: Vec<Vec3>,
-    z: Vec<Vec3>,
-    p: Vec<Vec3>,
-    ap: Vec<Vec3>,
+    pcg: Pcg<Vec3>,
 }
 
 /// Calibration of the discrete Laplacian. On particles of spacing `dx` the sum
@@ -113,11 +111,6 @@ pub struct ViscousSystem<'a> {
     pub wall_drag: &'a [SlipBlock],
 }
 
-#[inline(always)]
-fn dot3(a: &[Vec3], b: &[Vec3]) -> Real {
-    reduce::sum(a.len(), |i| a[i].dot(b[i]))
-}
-
 impl Weiler2018 {
     /// Solves for the new velocity. `v` holds v* on entry and the solution on exit; `dv` holds
     /// last step's correction (warm start) on entry and this step's on exit. Returns
@@ -138,15 +131,6 @@ impl Weiler2018 {
         let c = 10.0 * sys.dt * sys.correction; // 2(d+2) dt, lattice-corrected
         let nchunks = n.div_ceil(CHUNK);
         self.kf.resize_with(nchunks, Vec::new);
-        for buf in [
-            &mut self.rhs,
-            &mut self.r,
-            &mut self.z,
-            &mut self.p,
-            &mut self.ap,
-        ] {
-            buf.resize(n, Vec3::ZERO);
-        }
         self.precond.resize(n, Sym3::default());
         self.wall.resize(n, Sym3::default());
         let (rho, mu) = (sys.density, sys.viscosity);
@@ -212,102 +196,54 @@ impl Weiler2018 {
                             .unwrap_or(Sym3([1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]));
                 }
             });
-        // rhs = m v* (static walls add nothing); x0 = v* + dv_prev
-        self.rhs
-            .par_iter_mut()
-            .zip(v.par_iter())
-            .for_each(|(b, &vs)| *b = vs * m);
-        v.par_iter_mut()
-            .zip(dv.par_iter())
-            .for_each(|(x, &d)| *x += d);
-        let bnorm = dot3(&self.rhs, &self.rhs).sqrt();
-        if !(bnorm > 0.0) {
-            v.par_iter_mut().for_each(|x| *x = Vec3::ZERO);
-            dv.par_iter_mut().for_each(|x| *x = Vec3::ZERO);
-            return (0, 0.0);
-        }
-        self.apply(sys, v, m);
-        // r = b - A x
-        self.r
-            .par_iter_mut()
-            .zip(self.rhs.par_iter().zip(self.ap.par_iter()))
-            .for_each(|(r, (&b, &a))| *r = b - a);
-        let mut res = dot3(&self.r, &self.r).sqrt() / bnorm;
-        let mut it = 0;
-        if res > params.tolerance {
-            self.z
-                .par_iter_mut()
-                .zip(self.precond.par_iter().zip(self.r.par_iter()))
-                .for_each(|(z, (p, &r))| *z = p.mul_vec(r));
-            self.p.copy_from_slice(&self.z);
-            let mut rz = dot3(&self.r, &self.z);
-            while it < params.max_iterations {
-                it += 1;
-                let pv = std::mem::take(&mut self.p);
-                self.apply(sys, &pv, m);
-                self.p = pv;
-                let pap = dot3(&self.p, &self.ap);
-                if !(pap > 0.0) {
-                    break;
-                }
-                let alpha = rz / pap;
-                v.par_iter_mut()
-                    .zip(self.p.par_iter())
-                    .for_each(|(x, &p)| *x += p * alpha);
-                self.r
-                    .par_iter_mut()
-                    .zip(self.ap.par_iter())
-                    .for_each(|(r, &a)| *r -= a * alpha);
-                res = dot3(&self.r, &self.r).sqrt() / bnorm;
-                if res <= params.tolerance {
-                    break;
-                }
-                self.z
-                    .par_iter_mut()
-                    .zip(self.precond.par_iter().zip(self.r.par_iter()))
-                    .for_each(|(z, (p, &r))| *z = p.mul_vec(r));
-                let rz_new = dot3(&self.r, &self.z);
-                let beta = rz_new / rz;
-                rz = rz_new;
-                self.p
-                    .par_iter_mut()
-                    .zip(self.z.par_iter())
-                    .for_each(|(p, &z)| *p = z + *p * beta);
-            }
-        }
-        // dv = v - v*  (v* = rhs / m)
-        let inv_m = 1.0 / m;
-        dv.par_iter_mut()
-            .zip(v.par_iter().zip(self.rhs.par_iter()))
-            .for_each(|(d, (&x, &b))| *d = x - b * inv_m);
-        (it, res)
+        let mut op = Operator {
+            sys,
+            kf: &self.kf,
+            wall: &self.wall,
+            precond: &self.precond,
+        };
+        super::solve_velocity(&mut op, &mut self.pcg, &mut self.rhs, m, params, v, dv)
     }
+}
 
-    /// ap = A x.
-    fn apply(&mut self, sys: &ViscousSystem<'_>, x: &[Vec3], m: Real) {
-        let kf = &self.kf;
-        let wall = &self.wall;
-        self.ap
-            .par_chunks_mut(CHUNK)
-            .enumerate()
-            .for_each(|(ci, out)| {
-                let fc = &sys.fluid.chunks[ci];
-                let kfc = &kf[ci];
-                let base = ci * CHUNK;
-                for (l, o) in out.iter_mut().enumerate() {
-                    let i = base + l;
-                    let xi = x[i];
-                    let mut acc = xi * m;
-                    let (lo, hi) = (fc.offsets[l] as usize, fc.offsets[l + 1] as usize);
-                    for k in lo..hi {
-                        let r = fc.x[k];
-                        let vij = xi - x[fc.j[k] as usize];
-                        acc += r * (kfc[k] * r.dot(vij));
-                    }
-                    acc += wall[i].mul_vec(xi);
-                    *o = acc;
+/// The system matrix m I + dt K of one solve, with its block-Jacobi preconditioner.
+struct Operator<'a> {
+    sys: &'a ViscousSystem<'a>,
+    kf: &'a [Vec<Real>],
+    wall: &'a [Sym3],
+    precond: &'a [Sym3],
+}
+
+impl LinearSystem<Vec3> for Operator<'_> {
+    fn apply(&mut self, x: &[Vec3], out: &mut [Vec3]) {
+        let (sys, kf, wall) = (self.sys, self.kf, self.wall);
+        let m = sys.mass;
+        out.par_chunks_mut(CHUNK).enumerate().for_each(|(ci, out)| {
+            let fc = &sys.fluid.chunks[ci];
+            let kfc = &kf[ci];
+            let base = ci * CHUNK;
+            for (l, o) in out.iter_mut().enumerate() {
+                let i = base + l;
+                let xi = x[i];
+                let mut acc = xi * m;
+                let (lo, hi) = (fc.offsets[l] as usize, fc.offsets[l + 1] as usize);
+                for k in lo..hi {
+                    let r = fc.x[k];
+                    let vij = xi - x[fc.j[k] as usize];
+                    acc += r * (kfc[k] * r.dot(vij));
                 }
-            });
+                acc += wall[i].mul_vec(xi);
+                *o = acc;
+            }
+        });
+    }
+    fn precondition(&self, r: &[Vec3], z: &mut [Vec3]) {
+        z.par_iter_mut()
+            .zip(self.precond.par_iter().zip(r.par_iter()))
+            .for_each(|(z, (p, &r))| *z = p.mul_vec(r));
+    }
+    fn measure(&self, r: &[Vec3]) -> Real {
+        linsolve::dot(r, r).sqrt()
     }
 }
 

@@ -1,0 +1,185 @@
+//! The viscous stages: the rheology (strain rate -> apparent viscosity) and the implicit
+//! viscosity solve ([Weiler2018] Laplacian or the stress divergence, with wall slip).
+
+use super::*;
+use crate::sph::fluid::VectorWarm;
+use crate::sph::rheology::RheologyInput;
+use crate::sph::strain_rate;
+use crate::sph::viscosity::stress_divergence::{StressDivergence, StressSystem};
+use crate::sph::viscosity::wall_slip::{self, SlipBlock};
+use crate::sph::viscosity::weiler2018::{self, ViscousSystem, Weiler2018};
+
+/// The strain-rate inputs of a world, borrowing its fields one by one.
+macro_rules! strain_inputs {
+    ($w:expr) => {
+        $crate::sph::strain_rate::StrainInputs {
+            fluid_pairs: &$w.fluid_pairs,
+            boundary_pairs: &$w.boundary_pairs,
+            boundary_volume: &$w.boundary.volume,
+            boundary_depth: &$w.boundary_depth,
+            density: &$w.fluid.rho,
+            wall_distance: &$w.fluid.wall_distance,
+            mass: $w.mass,
+            spacing: $w.spacing,
+            wall_law: &$w.params.viscosity.wall_law,
+        }
+    };
+}
+pub(super) use strain_inputs;
+
+/// The implicit viscosity method: both operators' solvers, the warm start (last step's
+/// correction, registered in the fluid) and scratch.
+pub(super) struct ImplicitViscosity {
+    pub(super) laplacian: Weiler2018,
+    pub(super) stress_divergence: StressDivergence,
+    /// Last viscosity correction (warm start), m/s.
+    pub(super) warm: VectorWarm,
+    /// Multiplier of the Laplacian ([`weiler2018::lattice_correction`]).
+    pub(super) lattice_correction: Real,
+    /// [`wall_slip::wall_weight_length`] (0 when walls are no-slip).
+    pub(super) wall_ell: Real,
+    pub(super) drag: Vec<SlipBlock>,
+    /// C_i and E_i of the strain-rate operator (stress-divergence viscosity only).
+    pub(super) strain_op: Vec<(Sym3, Vec3)>,
+}
+
+impl ImplicitViscosity {
+    pub(super) fn new(
+        kernel: &CubicSpline,
+        spacing: Real,
+        boundary_volume_m3: Real,
+        wall_law: &WallLaw,
+        fluid: &mut Fluid,
+    ) -> ImplicitViscosity {
+        let wall_ell = match wall_law {
+            WallLaw::NoSlip => 0.0,
+            WallLaw::YieldSlip { .. } => {
+                wall_slip::wall_weight_length(kernel, spacing, boundary_volume_m3.cbrt())
+            }
+        };
+        ImplicitViscosity {
+            laplacian: Weiler2018::default(),
+            stress_divergence: StressDivergence::default(),
+            warm: fluid.register_vector(),
+            lattice_correction: weiler2018::lattice_correction(kernel, spacing),
+            wall_ell,
+            drag: Vec::new(),
+            strain_op: Vec::new(),
+        }
+    }
+}
+
+impl World {
+    /// Strain rate, wall distance and apparent viscosity per particle (the rheology plug-in).
+    pub(super) fn update_rheology(&mut self, dt: Real) {
+        let x = &self.fluid.x;
+        // wall distance
+        if let Some(df) = &self.distance {
+            let t = self.time;
+            self.fluid
+                .wall_distance
+                .par_iter_mut()
+                .zip(x.par_iter())
+                .for_each(|(d, &x)| *d = df.distance(x, t));
+        }
+        let mut d_tensor = std::mem::take(&mut self.scratch_strain);
+        strain_rate::strain_rates(&strain_inputs!(self), &self.fluid.v, &mut d_tensor);
+        let rh = self.rheology.as_ref();
+        let (time, rho0) = (self.time, self.rest_density);
+        let f = &mut self.fluid;
+        f.mu.par_iter_mut()
+            .zip(f.shear_rate.par_iter_mut())
+            .zip(f.state.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, ((mu, gd), st))| {
+                let d = d_tensor[i];
+                *gd = (2.0 * d.ddot_self()).sqrt();
+                let inp = RheologyInput {
+                    position: f.x[i],
+                    velocity: f.v[i],
+                    strain_rate: d,
+                    shear_rate: *gd,
+                    pressure: f.p[i],
+                    wall_distance: f.wall_distance[i],
+                    path_length: f.path[i],
+                    dt,
+                    time,
+                    rest_density: rho0,
+                };
+                *mu = rh.apparent_viscosity(&inp, st);
+            });
+        self.scratch_strain = d_tensor;
+    }
+
+    /// The implicit viscosity solve. Returns CG iterations.
+    pub(super) fn viscosity_solve(&mut self, dt: Real) -> usize {
+        let vs = &mut self.viscosity;
+        let mut drag = std::mem::take(&mut vs.drag);
+        wall_slip::drag_blocks(
+            &wall_slip::SlipInputs {
+                boundary: &self.boundary_pairs,
+                boundary_volume: &self.boundary.volume,
+                kernel: &self.kernel,
+                mass: self.mass,
+                density: &self.fluid.rho,
+                velocity: &self.fluid.v,
+                dt,
+                ell: vs.wall_ell,
+                position: &self.fluid.x,
+                distance: self.distance.as_deref(),
+                wall_distance: &self.fluid.wall_distance,
+                time: self.time,
+                spacing: self.spacing,
+            },
+            &self.params.viscosity.wall_law,
+            &mut drag,
+        );
+        let it = if self.fluid.mu.iter().all(|&m| m == 0.0) && drag.is_empty() {
+            0
+        } else {
+            match self.params.viscosity.operator {
+                ViscosityOperator::Laplacian => {
+                    let sys = ViscousSystem {
+                        fluid: &self.fluid_pairs,
+                        boundary: &self.boundary_pairs,
+                        boundary_volume: &self.boundary.volume,
+                        mass: self.mass,
+                        density: &self.fluid.rho,
+                        viscosity: &self.fluid.mu,
+                        smoothing_length: self.kernel.smoothing_length(),
+                        dt,
+                        correction: vs.lattice_correction,
+                        wall_drag: &drag,
+                    };
+                    let dv = self.fluid.warm.vector_mut(vs.warm);
+                    vs.laplacian
+                        .solve(&sys, &self.params.viscosity, &mut self.fluid.v, dv)
+                        .0
+                }
+                ViscosityOperator::StressDivergence { stabilisation } => {
+                    strain_rate::strain_operator(&strain_inputs!(self), &mut vs.strain_op);
+                    let sys = StressSystem {
+                        fluid: &self.fluid_pairs,
+                        boundary: &self.boundary_pairs,
+                        boundary_volume: &self.boundary.volume,
+                        mass: self.mass,
+                        density: &self.fluid.rho,
+                        viscosity: &self.fluid.mu,
+                        strain: &vs.strain_op,
+                        smoothing_length: self.kernel.smoothing_length(),
+                        dt,
+                        laplacian_correction: vs.lattice_correction,
+                        stabilisation,
+                        wall_drag: &drag,
+                    };
+                    let dv = self.fluid.warm.vector_mut(vs.warm);
+                    vs.stress_divergence
+                        .solve(&sys, &self.params.viscosity, &mut self.fluid.v, dv)
+                        .0
+                }
+            }
+        };
+        vs.drag = drag;
+        it
+    }
+}
