@@ -183,7 +183,7 @@ pub enum WallLaw {
         /// Regularisation speed v_c, m/s.
         creep_speed_m_s: Real,
         /// The strain rate next to the wall: the fluid's one-sided gradient (false), or the
-        /// no-slip wall's extrapolation (true). See `World::strain_rates`.
+        /// no-slip wall's extrapolation (true). See `sph::strain_rate::strain_rates`.
         no_slip_strain_rate: bool,
     },
 }

@@ -12,7 +12,7 @@
 //!   viscosity solver for SPH fluids, CGF 37(2) (2018) 145-155 (the optional stabilising term
 //!   and the solver pattern, see `weiler2018.rs`).
 //!
-//! The rheology reads D_i = sym(L_i) with the corrected gradient of `World::strain_rates`
+//! The rheology reads D_i = sym(L_i) with the corrected gradient of `sph::strain_rate::strain_rates`
 //! ([BonetLok1999] Eq. 31, walls extrapolated [Morris1997]), which is linear in the velocities:
 //!   L_i = (sum_j v_j (x) w_ij x_ij - v_i (x) E_i) C_i,   w_ij = V_j gf_ij,
 //!   E_i = sum_j w_ij x_ij + sum_b beta_ib V_b gf_ib x_ib   (beta_ib the wall extrapolation),
