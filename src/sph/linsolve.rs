@@ -9,7 +9,7 @@
 //! Every dot product is a chunk-ordered sum ([`reduce::sum`]), so the iterates are
 //! bit-identical for any thread count.
 
-use super::reduce;
+use super::reduce::{self, CHUNK};
 use super::{Real, Vec3};
 use rayon::prelude::*;
 use std::ops::{Add, AddAssign, Mul, Sub, SubAssign};
@@ -49,14 +49,30 @@ pub fn dot<T: Unknown>(a: &[T], b: &[T]) -> Real {
     reduce::sum(a.len(), |i| a[i].dot(b[i]))
 }
 
-/// A symmetric positive definite system A x = b, matrix-free.
-pub trait LinearSystem<T: Unknown> {
+/// A symmetric positive definite system A x = b, matrix-free, with an elementwise (Jacobi or
+/// block-Jacobi) preconditioner and a residual measure that is a function of one sum over the
+/// particles, so that the PCG can fuse them into its vector updates.
+pub trait LinearSystem<T: Unknown>: Sync {
     /// out = A x.
     fn apply(&mut self, x: &[T], out: &mut [T]);
-    /// z = P^-1 r (the preconditioner).
-    fn precondition(&self, r: &[T], z: &mut [T]);
-    /// The convergence measure of a residual r (a relative norm, or a mean error).
-    fn measure(&self, r: &[T]) -> Real;
+    /// out = A x, returning x . (A x) as the chunk-ordered sum of [`dot`] (bit-identical to
+    /// `apply` then `dot`). Systems whose last pass runs over the [`reduce::CHUNK`] chunks
+    /// override it to take the dot product in that pass.
+    fn apply_dot(&mut self, x: &[T], out: &mut [T]) -> Real {
+        self.apply(x, out);
+        dot(x, out)
+    }
+    /// (P^-1 r)_i for the residual r_i of particle i (the preconditioner).
+    fn precondition(&self, i: usize, r: T) -> T;
+    /// Particle i's term of the convergence measure (see [`LinearSystem::measure`]).
+    fn measure_term(&self, i: usize, r: T) -> Real;
+    /// The convergence measure from the chunk-ordered sum of the terms.
+    fn measure_finish(&self, sum: Real) -> Real;
+    /// The convergence measure of a residual r (a relative norm, or a mean error):
+    /// `measure_finish(sum_i measure_term(i, r_i))`.
+    fn measure(&self, r: &[T]) -> Real {
+        self.measure_finish(reduce::sum(r.len(), |i| self.measure_term(i, r[i])))
+    }
 }
 
 /// When the iteration stops: `measure(r) <= tolerance` once at least `min_iterations` were
@@ -93,40 +109,76 @@ impl<T: Unknown> Pcg<T> {
         for b in [&mut self.r, &mut self.z, &mut self.p, &mut self.ap] {
             b.resize(n, T::default());
         }
+        // Three parallel regions an iteration: A p with p . A p; x, r, the measure, z and
+        // r . z in one pass; p. Every sum is chunk-ordered as in [`reduce::sum`], so the
+        // iterates are those of the unfused loop, bit for bit.
         sys.apply(x, &mut self.ap);
-        let ap = &self.ap;
-        self.r
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(i, r)| *r = residual(i, ap[i]));
-        let mut res = sys.measure(&self.r);
+        let (m, rz0) = {
+            let (sys, ap) = (&*sys, &self.ap);
+            fused_sums(
+                self.r
+                    .par_chunks_mut(CHUNK)
+                    .zip(self.z.par_chunks_mut(CHUNK))
+                    .zip(self.p.par_chunks_mut(CHUNK))
+                    .enumerate()
+                    .map(|(c, ((rc, zc), pc))| {
+                        let base = c * CHUNK;
+                        let (mut sm, mut sz) = (0.0, 0.0);
+                        for l in 0..rc.len() {
+                            let i = base + l;
+                            let r = residual(i, ap[i]);
+                            rc[l] = r;
+                            sm += sys.measure_term(i, r);
+                            let z = sys.precondition(i, r);
+                            zc[l] = z;
+                            pc[l] = z;
+                            sz += r.dot(z);
+                        }
+                        (sm, sz)
+                    }),
+            )
+        };
+        let mut res = sys.measure_finish(m);
         if !(res > stop.tolerance || *iterations < stop.min_iterations) {
             return res;
         }
-        sys.precondition(&self.r, &mut self.z);
-        self.p.copy_from_slice(&self.z);
-        let mut rz = dot(&self.r, &self.z);
+        let mut rz = rz0;
         while *iterations < stop.max_iterations {
             *iterations += 1;
-            sys.apply(&self.p, &mut self.ap);
-            let pap = dot(&self.p, &self.ap);
+            let pap = sys.apply_dot(&self.p, &mut self.ap);
             if !(pap > 0.0) {
                 break;
             }
             let alpha = rz / pap;
-            x.par_iter_mut()
-                .zip(self.p.par_iter())
-                .for_each(|(x, &p)| *x += p * alpha);
-            self.r
-                .par_iter_mut()
-                .zip(self.ap.par_iter())
-                .for_each(|(r, &a)| *r -= a * alpha);
-            res = sys.measure(&self.r);
+            let (m, rz_new) = {
+                let (sys, p, ap) = (&*sys, &self.p, &self.ap);
+                fused_sums(
+                    x.par_chunks_mut(CHUNK)
+                        .zip(self.r.par_chunks_mut(CHUNK))
+                        .zip(self.z.par_chunks_mut(CHUNK))
+                        .enumerate()
+                        .map(|(c, ((xc, rc), zc))| {
+                            let base = c * CHUNK;
+                            let (mut sm, mut sz) = (0.0, 0.0);
+                            for l in 0..rc.len() {
+                                let i = base + l;
+                                xc[l] += p[i] * alpha;
+                                rc[l] -= ap[i] * alpha;
+                                let r = rc[l];
+                                sm += sys.measure_term(i, r);
+                                // z and r . z are wasted on the last iteration only.
+                                let z = sys.precondition(i, r);
+                                zc[l] = z;
+                                sz += r.dot(z);
+                            }
+                            (sm, sz)
+                        }),
+                )
+            };
+            res = sys.measure_finish(m);
             if res <= stop.tolerance && *iterations >= stop.min_iterations {
                 break;
             }
-            sys.precondition(&self.r, &mut self.z);
-            let rz_new = dot(&self.r, &self.z);
             let beta = rz_new / rz;
             rz = rz_new;
             self.p
@@ -136,6 +188,14 @@ impl<T: Unknown> Pcg<T> {
         }
         res
     }
+}
+
+/// The two chunk-ordered sums of per-chunk partials (summed as [`reduce::sum`] sums them).
+fn fused_sums(parts: impl IndexedParallelIterator<Item = (Real, Real)>) -> (Real, Real) {
+    let parts: Vec<(Real, Real)> = parts.collect();
+    let a: Vec<Real> = parts.iter().map(|p| p.0).collect();
+    let b: Vec<Real> = parts.iter().map(|p| p.1).collect();
+    (a.iter().sum(), b.iter().sum())
 }
 
 #[cfg(test)]
@@ -153,13 +213,14 @@ mod tests {
                 out[i] = 2.0 * x[i] - l - r;
             }
         }
-        fn precondition(&self, r: &[Real], z: &mut [Real]) {
-            for (z, r) in z.iter_mut().zip(r) {
-                *z = 0.5 * r;
-            }
+        fn precondition(&self, _: usize, r: Real) -> Real {
+            0.5 * r
         }
-        fn measure(&self, r: &[Real]) -> Real {
-            dot(r, r).sqrt()
+        fn measure_term(&self, _: usize, r: Real) -> Real {
+            r * r
+        }
+        fn measure_finish(&self, sum: Real) -> Real {
+            sum.sqrt()
         }
     }
 

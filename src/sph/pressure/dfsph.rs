@@ -25,7 +25,7 @@ use super::{Hood, PressureMethod, Stage};
 use crate::sph::fluid::{Fluid, ScalarWarm};
 use crate::sph::linsolve::{LinearSystem, Pcg, Stopping};
 use crate::sph::neighbors::PairList;
-use crate::sph::reduce;
+use crate::sph::reduce::{self, CHUNK};
 use crate::sph::setup::DfsphParams;
 use crate::sph::{Real, Vec3};
 use rayon::prelude::*;
@@ -367,30 +367,46 @@ struct Operator<'a> {
 
 impl LinearSystem<Real> for Operator<'_> {
     fn apply(&mut self, x: &[Real], out: &mut [Real]) {
+        self.apply_dot(x, out);
+    }
+    /// B^T x, B (B^T x), then the diagonal and the active set with x . out in the same pass.
+    fn apply_dot(&mut self, x: &[Real], out: &mut [Real]) -> Real {
         Dfsph::grad(self.hood, x, self.volume, self.u);
         Dfsph::div(self.hood, self.u, self.volume, out);
         let (act, f, dt2, eps) = (self.active, self.factor, self.dt2, REGULARISATION);
-        out.par_iter_mut().enumerate().for_each(|(i, a)| {
-            *a = if act[i] {
-                dt2 * (*a + eps * x[i] / f[i])
-            } else {
-                0.0
-            }
-        });
+        let parts: Vec<Real> = out
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(c, oc)| {
+                let base = c * CHUNK;
+                let mut s = 0.0;
+                for (l, a) in oc.iter_mut().enumerate() {
+                    let i = base + l;
+                    *a = if act[i] {
+                        dt2 * (*a + eps * x[i] / f[i])
+                    } else {
+                        0.0
+                    };
+                    s += x[i] * *a;
+                }
+                s
+            })
+            .collect();
+        parts.iter().sum()
     }
-    fn precondition(&self, r: &[Real], z: &mut [Real]) {
-        let (act, f, dt2, eps) = (self.active, self.factor, self.dt2, REGULARISATION);
-        z.par_iter_mut().enumerate().for_each(|(i, z)| {
-            *z = if act[i] {
-                r[i] * f[i] / ((1.0 + eps) * dt2)
-            } else {
-                0.0
-            }
-        });
+    fn precondition(&self, i: usize, r: Real) -> Real {
+        if self.active[i] {
+            r * self.factor[i] / ((1.0 + REGULARISATION) * self.dt2)
+        } else {
+            0.0
+        }
     }
     /// The mean absolute residual over all particles.
-    fn measure(&self, r: &[Real]) -> Real {
-        reduce::sum(r.len(), |i| r[i].abs()) * self.inv_n
+    fn measure_term(&self, _: usize, r: Real) -> Real {
+        r.abs()
+    }
+    fn measure_finish(&self, sum: Real) -> Real {
+        sum * self.inv_n
     }
 }
 

@@ -20,11 +20,17 @@ impl<S: LinearSystem<Vec3>> LinearSystem<Vec3> for Relative<'_, S> {
     fn apply(&mut self, x: &[Vec3], out: &mut [Vec3]) {
         self.sys.apply(x, out)
     }
-    fn precondition(&self, r: &[Vec3], z: &mut [Vec3]) {
-        self.sys.precondition(r, z)
+    fn apply_dot(&mut self, x: &[Vec3], out: &mut [Vec3]) -> Real {
+        self.sys.apply_dot(x, out)
     }
-    fn measure(&self, r: &[Vec3]) -> Real {
-        self.sys.measure(r) / self.bnorm
+    fn precondition(&self, i: usize, r: Vec3) -> Vec3 {
+        self.sys.precondition(i, r)
+    }
+    fn measure_term(&self, i: usize, r: Vec3) -> Real {
+        self.sys.measure_term(i, r)
+    }
+    fn measure_finish(&self, sum: Real) -> Real {
+        self.sys.measure_finish(sum) / self.bnorm
     }
 }
 

@@ -46,7 +46,7 @@
 //! layer 4.9 % of u_max (7.2 % at f = 0, a zigzag); Bingham plug half-width +5 %.
 
 use super::wall_slip::SlipBlock;
-use crate::sph::linsolve::{self, LinearSystem, Pcg};
+use crate::sph::linsolve::{LinearSystem, Pcg};
 use crate::sph::neighbors::PairList;
 use crate::sph::reduce::CHUNK;
 use crate::sph::setup::ViscosityParams;
@@ -323,8 +323,11 @@ struct Operator<'a> {
 }
 
 impl LinearSystem<Vec3> for Operator<'_> {
-    /// out = (M + dt K) x, in two gather passes.
     fn apply(&mut self, x: &[Vec3], out: &mut [Vec3]) {
+        self.apply_dot(x, out);
+    }
+    /// out = (M + dt K) x, in two gather passes, and x . out in the second.
+    fn apply_dot(&mut self, x: &[Vec3], out: &mut [Vec3]) -> Real {
         let sys = self.sys;
         let m = sys.mass;
         let (weight, wf) = (self.weight, self.wf);
@@ -379,36 +382,46 @@ impl LinearSystem<Vec3> for Operator<'_> {
             });
         // pass 2: (K x)_k = -V_k sum_i gf_ki T_i x_ki - T_k E_k (+ stabiliser, slip blocks)
         let (t, kf, wall, rho) = (&*self.t, self.kf, self.wall, sys.density);
-        out.par_chunks_mut(CHUNK).enumerate().for_each(|(ci, oc)| {
-            let fc = &sys.fluid.chunks[ci];
-            let kfc = &kf[ci];
-            let base = ci * CHUNK;
-            for (l, o) in oc.iter_mut().enumerate() {
-                let k = base + l;
-                let xk = x[k];
-                let (lo, hi) = (fc.offsets[l] as usize, fc.offsets[l + 1] as usize);
-                let mut s = Vec3::ZERO;
-                for q in lo..hi {
-                    s += mat_vec(&t[fc.j[q] as usize], fc.x[q]) * fc.gf[q];
-                }
-                let mut acc = xk * m - s * (m / rho[k]) - mat_vec(&t[k], op[k].1);
-                if !kfc.is_empty() {
+        let parts: Vec<Real> = out
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(ci, oc)| {
+                let mut s2 = 0.0;
+                let fc = &sys.fluid.chunks[ci];
+                let kfc = &kf[ci];
+                let base = ci * CHUNK;
+                for (l, o) in oc.iter_mut().enumerate() {
+                    let k = base + l;
+                    let xk = x[k];
+                    let (lo, hi) = (fc.offsets[l] as usize, fc.offsets[l + 1] as usize);
+                    let mut s = Vec3::ZERO;
                     for q in lo..hi {
-                        let r = fc.x[q];
-                        acc += r * (kfc[q] * r.dot(xk - x[fc.j[q] as usize]));
+                        s += mat_vec(&t[fc.j[q] as usize], fc.x[q]) * fc.gf[q];
                     }
+                    let mut acc = xk * m - s * (m / rho[k]) - mat_vec(&t[k], op[k].1);
+                    if !kfc.is_empty() {
+                        for q in lo..hi {
+                            let r = fc.x[q];
+                            acc += r * (kfc[q] * r.dot(xk - x[fc.j[q] as usize]));
+                        }
+                    }
+                    acc += wall[k].mul_vec(xk);
+                    *o = acc;
+                    s2 += xk.dot(acc);
                 }
-                acc += wall[k].mul_vec(xk);
-                *o = acc;
-            }
-        });
+                s2
+            })
+            .collect();
+        parts.iter().sum()
     }
-    fn precondition(&self, r: &[Vec3], z: &mut [Vec3]) {
-        z.par_iter_mut()
-            .zip(self.precond.par_iter().zip(r.par_iter()))
-            .for_each(|(z, (p, &r))| *z = p.mul_vec(r));
+    fn precondition(&self, i: usize, r: Vec3) -> Vec3 {
+        self.precond[i].mul_vec(r)
     }
-    fn measure(&self, r: &[Vec3]) -> Real {
-        linsolve::dot(r, r).sqrt()
+    /// |r|_2 (the caller divides by |b|_2).
+    fn measure_term(&self, _: usize, r: Vec3) -> Real {
+        r.dot(r)
+    }
+    fn measure_finish(&self, sum: Real) -> Real {
+        sum.sqrt()
     }
 }

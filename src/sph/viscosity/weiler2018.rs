@@ -15,7 +15,7 @@
 //! The initial guess is warm-started with last step's correction v - v* [Weiler2018, Sec. 4.3].
 
 use super::wall_slip::SlipBlock;
-use crate::sph::linsolve::{self, LinearSystem, Pcg};
+use crate::sph::linsolve::{LinearSystem, Pcg};
 use crate::sph::neighbors::PairList;
 use crate::sph::reduce::CHUNK;
 use crate::sph::setup::ViscosityParams;
@@ -216,34 +216,48 @@ struct Operator<'a> {
 
 impl LinearSystem<Vec3> for Operator<'_> {
     fn apply(&mut self, x: &[Vec3], out: &mut [Vec3]) {
+        self.apply_dot(x, out);
+    }
+    /// out = (m I + dt K) x and x . out, in one gather pass.
+    fn apply_dot(&mut self, x: &[Vec3], out: &mut [Vec3]) -> Real {
         let (sys, kf, wall) = (self.sys, self.kf, self.wall);
         let m = sys.mass;
-        out.par_chunks_mut(CHUNK).enumerate().for_each(|(ci, out)| {
-            let fc = &sys.fluid.chunks[ci];
-            let kfc = &kf[ci];
-            let base = ci * CHUNK;
-            for (l, o) in out.iter_mut().enumerate() {
-                let i = base + l;
-                let xi = x[i];
-                let mut acc = xi * m;
-                let (lo, hi) = (fc.offsets[l] as usize, fc.offsets[l + 1] as usize);
-                for k in lo..hi {
-                    let r = fc.x[k];
-                    let vij = xi - x[fc.j[k] as usize];
-                    acc += r * (kfc[k] * r.dot(vij));
+        let parts: Vec<Real> = out
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(ci, out)| {
+                let mut s = 0.0;
+                let fc = &sys.fluid.chunks[ci];
+                let kfc = &kf[ci];
+                let base = ci * CHUNK;
+                for (l, o) in out.iter_mut().enumerate() {
+                    let i = base + l;
+                    let xi = x[i];
+                    let mut acc = xi * m;
+                    let (lo, hi) = (fc.offsets[l] as usize, fc.offsets[l + 1] as usize);
+                    for k in lo..hi {
+                        let r = fc.x[k];
+                        let vij = xi - x[fc.j[k] as usize];
+                        acc += r * (kfc[k] * r.dot(vij));
+                    }
+                    acc += wall[i].mul_vec(xi);
+                    *o = acc;
+                    s += xi.dot(acc);
                 }
-                acc += wall[i].mul_vec(xi);
-                *o = acc;
-            }
-        });
+                s
+            })
+            .collect();
+        parts.iter().sum()
     }
-    fn precondition(&self, r: &[Vec3], z: &mut [Vec3]) {
-        z.par_iter_mut()
-            .zip(self.precond.par_iter().zip(r.par_iter()))
-            .for_each(|(z, (p, &r))| *z = p.mul_vec(r));
+    fn precondition(&self, i: usize, r: Vec3) -> Vec3 {
+        self.precond[i].mul_vec(r)
     }
-    fn measure(&self, r: &[Vec3]) -> Real {
-        linsolve::dot(r, r).sqrt()
+    /// |r|_2 (the caller divides by |b|_2).
+    fn measure_term(&self, _: usize, r: Vec3) -> Real {
+        r.dot(r)
+    }
+    fn measure_finish(&self, sum: Real) -> Real {
+        sum.sqrt()
     }
 }
 
