@@ -97,10 +97,13 @@ impl<T: Unknown> Pcg<T> {
     /// Improves `x` towards the solution of A x = b ([Saad2003] Alg. 9.1), with the residual
     /// r_i = `residual(i, (A x)_i)` (b_i - (A x)_i, or a variant the caller's system defines).
     /// `iterations` counts on from its value on entry. Returns the last residual measure.
+    /// `x_is_zero` says that x is +0 everywhere on entry and A 0 is +0 (no NaN in the
+    /// operator): the first product is then skipped, r_i = `residual(i, 0)`, the same bits.
     pub fn solve(
         &mut self,
         sys: &mut impl LinearSystem<T>,
         x: &mut [T],
+        x_is_zero: bool,
         residual: impl Fn(usize, T) -> T + Sync,
         stop: &Stopping,
         iterations: &mut usize,
@@ -112,7 +115,9 @@ impl<T: Unknown> Pcg<T> {
         // Three parallel regions an iteration: A p with p . A p; x, r, the measure, z and
         // r . z in one pass; p. Every sum is chunk-ordered as in [`reduce::sum`], so the
         // iterates are those of the unfused loop, bit for bit.
-        sys.apply(x, &mut self.ap);
+        if !x_is_zero {
+            sys.apply(x, &mut self.ap);
+        }
         let (m, rz0) = {
             let (sys, ap) = (&*sys, &self.ap);
             fused_sums(
@@ -126,7 +131,8 @@ impl<T: Unknown> Pcg<T> {
                         let (mut sm, mut sz) = (0.0, 0.0);
                         for l in 0..rc.len() {
                             let i = base + l;
-                            let r = residual(i, ap[i]);
+                            let ax = if x_is_zero { T::default() } else { ap[i] };
+                            let r = residual(i, ax);
                             rc[l] = r;
                             sm += sys.measure_term(i, r);
                             let z = sys.precondition(i, r);
@@ -235,7 +241,7 @@ mod tests {
             min_iterations: 0,
             max_iterations: 100,
         };
-        let res = Pcg::default().solve(&mut Tri, &mut x, |i, ax| b[i] - ax, &stop, &mut it);
+        let res = Pcg::default().solve(&mut Tri, &mut x, false, |i, ax| b[i] - ax, &stop, &mut it);
         assert!(res <= 1e-12 && it <= n, "{res} after {it}");
         let mut ax = vec![0.0; n];
         Tri.apply(&x, &mut ax);

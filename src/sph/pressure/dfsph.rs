@@ -69,6 +69,8 @@ pub struct Dfsph {
     /// 1 / (|sum_j V gradW_ij + sum_b V_b gradW_ib|^2 + sum_j |V gradW_ij|^2), m^2 ([BK17] Eq. 8
     /// up to rho^2): the inverse diagonal of B B^T.
     factor: Vec<Real>,
+    /// sum_b V_b gradW_ib per particle, 1/m (this step's, from `compute_factors`).
+    wall_grad: Vec<Vec3>,
     active: Vec<bool>,
     rate: Vec<Real>,
     res: Vec<Real>,
@@ -93,48 +95,61 @@ enum Kind {
 }
 
 impl Dfsph {
+    /// The factors ([BK17] Eq. 8) and each particle's wall sum sum_b V_b gradW_ib, which
+    /// [`Dfsph::grad`] reads in every iteration of this step's solves instead of summing it
+    /// again (the same sum in the same order, so the same bits).
     pub fn compute_factors(&mut self, hood: &Hood<'_>, volume: Real) {
         let n = hood.fluid.chunks.iter().map(|c| c.offsets.len() - 1).sum();
         self.factor.resize(n, 0.0);
+        self.wall_grad.resize(n, Vec3::ZERO);
         let bv = hood.boundary_volume;
-        PairList::gather2(&mut self.factor, hood.fluid, hood.boundary, |_, nf, nb| {
-            let mut g = Vec3::ZERO;
-            let mut s2 = 0.0;
-            for k in 0..nf.len() {
-                let gw = nf.x[k] * (volume * nf.gf[k]);
-                g += gw;
-                s2 += gw.norm2();
-            }
-            let mut gb = Vec3::ZERO;
-            for k in 0..nb.len() {
-                gb += nb.x[k] * (bv[nb.j[k] as usize] * nb.gf[k]);
-            }
-            // (B B^T)_ii = |g_f + c g_b|^2 + sum_j |V gradW_ij|^2
-            g += gb * WALL_MIRROR;
-            let d = s2 + g.norm2();
-            if d > 1e-9 * volume.powf(-2.0 / 3.0) {
-                1.0 / d
-            } else {
-                0.0
-            }
-        });
+        self.factor
+            .par_chunks_mut(CHUNK)
+            .zip(self.wall_grad.par_chunks_mut(CHUNK))
+            .zip(
+                hood.fluid
+                    .chunks
+                    .par_iter()
+                    .zip(hood.boundary.chunks.par_iter()),
+            )
+            .for_each(|((fo, wo), (fc, bc))| {
+                for (l, (fslot, wslot)) in fo.iter_mut().zip(wo.iter_mut()).enumerate() {
+                    let (nf, nb) = (fc.nbrs(l), bc.nbrs(l));
+                    let mut g = Vec3::ZERO;
+                    let mut s2 = 0.0;
+                    for k in 0..nf.len() {
+                        let gw = nf.x[k] * (volume * nf.gf[k]);
+                        g += gw;
+                        s2 += gw.norm2();
+                    }
+                    let mut gb = Vec3::ZERO;
+                    for k in 0..nb.len() {
+                        gb += nb.x[k] * (bv[nb.j[k] as usize] * nb.gf[k]);
+                    }
+                    *wslot = gb;
+                    // (B B^T)_ii = |g_f + c g_b|^2 + sum_j |V gradW_ij|^2
+                    g += gb * WALL_MIRROR;
+                    let d = s2 + g.norm2();
+                    *fslot = if d > 1e-9 * volume.powf(-2.0 / 3.0) {
+                        1.0 / d
+                    } else {
+                        0.0
+                    };
+                }
+            });
     }
 
-    /// out = B^T k (per particle, m^2/s^2 per m: an acceleration per unit dt).
-    fn grad(hood: &Hood<'_>, k: &[Real], volume: Real, out: &mut [Vec3]) {
-        let bv = hood.boundary_volume;
-        PairList::gather2(out, hood.fluid, hood.boundary, |i, nf, nb| {
+    /// out = B^T k (per particle, m^2/s^2 per m: an acceleration per unit dt); `wall_grad` is
+    /// [`Dfsph::compute_factors`]' sum_b V_b gradW_ib per particle.
+    fn grad(hood: &Hood<'_>, wall_grad: &[Vec3], k: &[Real], volume: Real, out: &mut [Vec3]) {
+        PairList::gather2(out, hood.fluid, hood.boundary, |i, nf, _| {
             let ki = k[i];
             let mut a = Vec3::ZERO;
             for l in 0..nf.len() {
                 a += nf.x[l] * ((ki + k[nf.j[l] as usize]) * volume * nf.gf[l]);
             }
             if ki != 0.0 {
-                let mut s = Vec3::ZERO;
-                for l in 0..nb.len() {
-                    s += nb.x[l] * (bv[nb.j[l] as usize] * nb.gf[l]);
-                }
-                a += s * (ki * WALL_MIRROR);
+                a += wall_grad[i] * (ki * WALL_MIRROR);
             }
             a
         });
@@ -235,9 +250,9 @@ impl Dfsph {
         // solver starts from zero: its warm-started kappa_v drifts along the near-null modes
         // of B B^T (a uniform offset does nothing in the bulk), and that drift then shows as a
         // spurious pressure and shifts load off the density solver.
+        let warm = kind == Kind::Density;
         {
             let act = &self.active;
-            let warm = kind == Kind::Density;
             kappa.par_iter_mut().enumerate().for_each(|(i, k)| {
                 if !act[i] || !warm {
                     *k = 0.0
@@ -251,7 +266,7 @@ impl Dfsph {
             min_iterations: params.min_iterations,
             max_iterations: params.max_iterations,
         };
-        for _round in 0..ACTIVE_ROUNDS {
+        for round in 0..ACTIVE_ROUNDS {
             // CG on dt^2 (B B^T + eps diag) kappa = res, restricted to the active set
             let (res, act) = (&self.res, &self.active);
             let mut sys = Operator {
@@ -260,18 +275,21 @@ impl Dfsph {
                 dt2,
                 active: act,
                 factor: &self.factor,
+                wall_grad: &self.wall_grad,
                 u: &mut self.u,
                 inv_n: 1.0 / n as Real,
             };
             self.pcg.solve(
                 &mut sys,
                 kappa,
+                // The divergence solve's first round starts from kappa_v = +0 (no warm start).
+                round == 0 && !warm,
                 |i, ak| if act[i] { res[i] - ak } else { 0.0 },
                 &stop,
                 &mut iterations,
             );
             // Apply the correction and re-evaluate everywhere.
-            Self::grad(hood, kappa, volume, &mut self.dv);
+            Self::grad(hood, &self.wall_grad, kappa, volume, &mut self.dv);
             let mut vc: Vec<Vec3> = Vec::new();
             std::mem::swap(&mut vc, &mut self.u);
             vc.par_iter_mut()
@@ -360,6 +378,7 @@ struct Operator<'a> {
     dt2: Real,
     active: &'a [bool],
     factor: &'a [Real],
+    wall_grad: &'a [Vec3],
     /// Scratch: B^T x.
     u: &'a mut Vec<Vec3>,
     inv_n: Real,
@@ -371,7 +390,7 @@ impl LinearSystem<Real> for Operator<'_> {
     }
     /// B^T x, B (B^T x), then the diagonal and the active set with x . out in the same pass.
     fn apply_dot(&mut self, x: &[Real], out: &mut [Real]) -> Real {
-        Dfsph::grad(self.hood, x, self.volume, self.u);
+        Dfsph::grad(self.hood, self.wall_grad, x, self.volume, self.u);
         Dfsph::div(self.hood, self.u, self.volume, out);
         let (act, f, dt2, eps) = (self.active, self.factor, self.dt2, REGULARISATION);
         let parts: Vec<Real> = out
@@ -420,6 +439,7 @@ impl Dfsph {
             divergence_dt: 0.0,
             kappa_v_weight: 0.0,
             factor: Vec::new(),
+            wall_grad: Vec::new(),
             active: Vec::new(),
             rate: Vec::new(),
             res: Vec::new(),
@@ -587,7 +607,7 @@ mod tests {
             let mut btk = vec![Vec3::ZERO; xs.len()];
             let v = dx * dx * dx;
             Dfsph::div(&hood, &u, v, &mut bu);
-            Dfsph::grad(&hood, &kk, v, &mut btk);
+            Dfsph::grad(&hood, &vec![Vec3::ZERO; xs.len()], &kk, v, &mut btk);
             let a: Real = bu.iter().zip(&kk).map(|(a, b)| a * b).sum();
             let b: Real = u.iter().zip(&btk).map(|(a, b)| a.dot(*b)).sum();
             assert!(

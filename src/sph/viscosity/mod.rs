@@ -72,6 +72,7 @@ pub(crate) fn solve_velocity(
     let res = pcg.solve(
         &mut Relative { sys, bnorm },
         v,
+        false,
         |i, ax| b[i] - ax,
         &stop,
         &mut it,
