@@ -6,9 +6,13 @@
 use calib::case::Hooks;
 use calib::concrete::{ConcreteCase, MixBook, Outcome, TestSpec};
 
+/// 15 mm, the coarsest spacing at which the restraint's effect is resolved: at 20 mm (3.25
+/// spacings across the 65 mm outlet) series 2 with the restraint leads the run without it by
+/// 2.93 % of the fill at one sample; at 15 and at 10 mm it never leads (0.00 %), measured on
+/// 43c6a56 with the settling phase.
 fn vfunnel(mix: &str, restraint: bool) -> Outcome {
     let m = MixBook::shipped().get(mix).unwrap();
-    let case = ConcreteCase::new(TestSpec::preset("jsce").unwrap(), m, restraint, 0.02);
+    let case = ConcreteCase::new(TestSpec::preset("jsce").unwrap(), m, restraint, 0.015);
     case.run(Hooks::default()).expect("V-funnel runs")
 }
 
