@@ -2,7 +2,7 @@
 
 use super::sim::{run_scene, SimArgs};
 use super::Failure;
-use crate::concrete::{ConcreteCase, LBoxSpec, Material, MixBook, Outcome, TestSpec, VFunnelSpec};
+use crate::concrete::{ConcreteCase, DeltaN, LBoxSpec, Material, MixBook, Outcome, TestSpec, VFunnelSpec};
 use crate::output;
 use crate::scene::schema::ViscosityOperatorKind;
 use anyhow::Context;
@@ -237,18 +237,18 @@ pub fn run(a: SimArgs) -> anyhow::Result<ExitCode> {
             "n_pass_b [particles]",
             "delta_n [particles]",
         ])?;
-        let n = b.time_s.len().min(nb.time_s.len());
+        let d = DeltaN::of(&b, &nb);
+        let values = d.values();
         let mut max = (0.0, 0.0);
-        for k in 0..n {
-            let d = nb.n_pass[k] - b.n_pass[k];
-            if d > max.0 {
-                max = (d, b.time_s[k]);
+        for (k, &dk) in values.iter().enumerate() {
+            if dk > max.0 {
+                max = (dk, d.time_s[k]);
             }
             w.write_record([
-                b.time_s[k].to_string(),
-                nb.n_pass[k].to_string(),
-                b.n_pass[k].to_string(),
-                d.to_string(),
+                d.time_s[k].to_string(),
+                d.n_pass_nb[k].to_string(),
+                d.n_pass_b[k].to_string(),
+                dk.to_string(),
             ])?;
         }
         output::write_atomic(&out.join("delta_n.csv"), &w.into_inner()?)?;
@@ -256,7 +256,7 @@ pub fn run(a: SimArgs) -> anyhow::Result<ExitCode> {
             "delta N: max {} at t = {:.1} s, final {} -> {}",
             max.0,
             max.1,
-            nb.n_pass[n - 1] - b.n_pass[n - 1],
+            values.last().copied().unwrap_or(f64::NAN),
             out.join("delta_n.csv").display()
         );
     } else {

@@ -2,11 +2,11 @@
 //! and what it gives back: the curves fit and sweep work with. `ConcreteCase::run` is the only
 //! way calibration and studies reach the solver (through [`crate::case::simulate`]).
 
-use super::geometry::{parse_scene, GeometryError, TestSpec};
+use super::geometry::{GeometryError, TestSpec};
 use super::mix::NamedMix;
 use crate::case::{simulate, CaseError, Curves, Hooks};
 use crate::rheology::{Regularisation, Restraint, RheologyConfig, VgmParams};
-use crate::scene::SceneSpec;
+use crate::scene::{self, SceneSpec};
 use crate::sph::world::StopReason;
 use crate::sph::Real;
 use serde::{Deserialize, Serialize};
@@ -101,6 +101,90 @@ impl Outcome {
     }
 }
 
+/// A quantity sampled in time: `value[k]` at `time_s[k]` (s), times increasing. The one type of
+/// a time curve in calib (outcome columns, Delta N, the report's and the fit's curves).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct TimeCurve {
+    pub time_s: Vec<Real>,
+    pub value: Vec<Real>,
+}
+
+impl TimeCurve {
+    /// The value at `t` by linear interpolation, clamped at both ends ([`interp`]).
+    pub fn at(&self, t: Real) -> Real {
+        interp(&self.time_s, &self.value, t)
+    }
+    pub fn points(&self) -> Vec<(Real, Real)> {
+        self.time_s
+            .iter()
+            .copied()
+            .zip(self.value.iter().copied())
+            .collect()
+    }
+}
+
+/// N_pass of the two runs of an L-box case and Delta N = N_pass,nb - N_pass,b, on one grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DeltaN {
+    /// Time since the gate opened, s.
+    pub time_s: Vec<Real>,
+    pub n_pass_nb: Vec<Real>,
+    pub n_pass_b: Vec<Real>,
+}
+
+impl DeltaN {
+    /// Delta N(t) = N_pass,nb(t) - N_pass,b(t) of the runs with (`b`) and without (`nb`) the
+    /// restraint, the one definition every table, plot and check uses.
+    ///
+    /// Unequal time grids: Delta N is given on the longer of the two grids (both start at the
+    /// opening and step by the output interval, so the shorter is a prefix of the longer), each
+    /// run's N_pass interpolated there and held at its last value after its end. A run stops
+    /// early only on a stop condition (at rest, emptied), and its N_pass then stays what it
+    /// was, so holding it is the physics; truncating at the shorter grid would drop the times
+    /// at which the other run still moves, and with them the late maximum of Delta N. On equal
+    /// grids this is the plain difference, sample by sample.
+    pub fn of(b: &Outcome, nb: &Outcome) -> DeltaN {
+        let time_s = if nb.time_s.len() > b.time_s.len() {
+            nb.time_s.clone()
+        } else {
+            b.time_s.clone()
+        };
+        DeltaN {
+            n_pass_nb: time_s.iter().map(|&t| nb.at(&nb.n_pass, t)).collect(),
+            n_pass_b: time_s.iter().map(|&t| b.at(&b.n_pass, t)).collect(),
+            time_s,
+        }
+    }
+
+    /// Delta N at each time.
+    pub fn values(&self) -> Vec<Real> {
+        self.n_pass_nb
+            .iter()
+            .zip(&self.n_pass_b)
+            .map(|(nb, b)| nb - b)
+            .collect()
+    }
+
+    /// Delta N as a time curve.
+    pub fn curve(&self) -> TimeCurve {
+        TimeCurve {
+            time_s: self.time_s.clone(),
+            value: self.values(),
+        }
+    }
+
+    /// The first maximum of Delta N and its time (NaN time when there are no samples).
+    pub fn max(&self) -> (Real, Real) {
+        let mut max = (Real::NEG_INFINITY, Real::NAN);
+        for (&t, d) in self.time_s.iter().zip(self.values()) {
+            if d > max.0 {
+                max = (d, t);
+            }
+        }
+        max
+    }
+}
+
 /// Linear interpolation in a table sorted by `x`, clamped at both ends.
 pub fn interp(x: &[Real], y: &[Real], t: Real) -> Real {
     if x.is_empty() {
@@ -178,26 +262,35 @@ impl ConcreteCase {
             }
             .into());
         }
-        let m = &self.mix.mix;
-        let (text, zones) = match &self.test {
-            TestSpec::Vfunnel(v) => (v.scene_toml(self.dx_m, self.h_over_dx), v.restraint_zone()),
+        let (dx, h) = (self.dx_m, self.h_over_dx);
+        let mut s = match &self.test {
+            TestSpec::Vfunnel(v) => v.scene(dx, h, self.material(v.restraint_zone())),
             TestSpec::Lbox(l) => {
                 let lay = l.layout()?;
-                (
-                    l.scene_toml(self.dx_m, self.h_over_dx, &lay),
-                    l.restraint_zone(&lay),
-                )
+                l.scene(dx, h, &lay, self.material(l.restraint_zone(&lay)))
             }
         };
-        let origin = format!(
+        s.origin = format!(
             "{} ({}, restraint {})",
             self.test.kind(),
             self.mix.name,
             if self.restraint { "on" } else { "off" }
         );
-        let mut s = parse_scene(&text, &origin);
-        s.fluid.density_kg_m3 = m.density();
-        s.rheology = match self.material {
+        if let Some(t) = self.viscosity_tolerance {
+            s.solver.viscosity_tolerance = Some(t);
+        }
+        if let Some(op) = self.viscosity_operator {
+            s.solver.viscosity_operator = Some(op);
+        }
+        s.validate().map_err(CaseError::from)?;
+        Ok(s)
+    }
+
+    /// The mix as the scene's material: its density, the law of [`ConcreteCase::material`]
+    /// (VGM with the restraint in `zones` when on, or Bingham) and its wall slip when on.
+    fn material(&self, zones: Vec<crate::rheology::ZoneBox>) -> scene::Material {
+        let m = &self.mix.mix;
+        let rheology = match self.material {
             Material::Vgm => RheologyConfig::Vgm(VgmParams {
                 restraint: self.restraint.then_some(Restraint {
                     enabled: true,
@@ -217,15 +310,11 @@ impl ConcreteCase {
                 }
             }
         };
-        s.wall_slip = self.wall_slip.then(|| m.wall_slip.clone());
-        if let Some(t) = self.viscosity_tolerance {
-            s.solver.viscosity_tolerance = Some(t);
+        scene::Material {
+            density_kg_m3: m.density(),
+            rheology,
+            wall_slip: self.wall_slip.then(|| m.wall_slip.clone()),
         }
-        if let Some(op) = self.viscosity_operator {
-            s.solver.viscosity_operator = Some(op);
-        }
-        s.validate().map_err(CaseError::from)?;
-        Ok(s)
     }
 
     /// Runs the case.

@@ -7,9 +7,11 @@
 
 pub mod case;
 pub mod geometry;
+pub mod lbox;
 pub mod mix;
+pub mod vfunnel;
 
-pub use case::{interp, ConcreteCase, ConcreteError, Material, Outcome};
+pub use case::{interp, ConcreteCase, ConcreteError, DeltaN, Material, Outcome, TimeCurve};
 pub use geometry::{BarLayout, BarsSpec, GeometryError, LBoxSpec, TestSpec, VFunnelSpec};
 pub use mix::{Mix, MixBook, MixError, NamedMix};
 

@@ -34,11 +34,13 @@
 //! outside). The distances the rheology sees come from [`Geometry`], exact per primitive.
 
 pub mod build;
+pub mod construct;
 pub mod error;
 pub mod geometry;
 pub mod penetration;
 pub mod schema;
 
+pub use construct::Material;
 pub use error::SceneError;
 pub use geometry::{Domain, Geometry, Shape, Solid};
 pub use schema::SceneSpec;

@@ -29,12 +29,17 @@
 //! parameter). Derived geometry follows: setting only `columns` gives equal gaps, setting only
 //! `gap_m` puts as many columns as fit, centred ([`crate::concrete::BarsSpec`]).
 
-use crate::concrete::{ConcreteCase, Material, MixBook, TestSpec};
-use crate::sph::Real;
+pub mod file;
+
+pub use file::{
+    AxisSpec, BaseSpec, Combine, GroupSpec, OutputsSpec, RangeSpec, RestraintMode, StudyError,
+    StudyFile,
+};
+
+use crate::concrete::{ConcreteCase, MixBook, TestSpec};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Short parameter names and the paths they stand for.
 pub const ALIASES: &[(&str, &str)] = &[
@@ -49,160 +54,6 @@ pub const ALIASES: &[(&str, &str)] = &[
 const COLUMNS: &str = "test.bars.columns";
 const GAP: &str = "test.bars.gap_m";
 
-/// A study file that cannot be used: the file, the key and what was expected.
-#[derive(Debug, thiserror::Error)]
-pub enum StudyError {
-    #[error("{file}: cannot read the study file: {source}")]
-    Read {
-        file: String,
-        source: std::io::Error,
-    },
-    /// TOML syntax, an unknown key or a wrong type (the toml crate names the key and line).
-    #[error("{file}: {message}")]
-    Parse { file: String, message: String },
-    #[error("{file}: {key}: {message}")]
-    Invalid {
-        file: String,
-        key: String,
-        message: String,
-    },
-}
-
-/// Which runs a case has: the paper's b (restraint on) and nb (off).
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum RestraintMode {
-    /// b and nb, and Delta N = N_pass,nb - N_pass,b.
-    #[default]
-    Both,
-    On,
-    Off,
-}
-
-impl RestraintMode {
-    /// The restraint flags of the runs, in run order (b first).
-    pub fn runs(self) -> &'static [bool] {
-        match self {
-            RestraintMode::Both => &[true, false],
-            RestraintMode::On => &[true],
-            RestraintMode::Off => &[false],
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum Combine {
-    /// Every combination, the first axis varying slowest.
-    #[default]
-    Grid,
-    /// The k-th values of every axis together (axes of equal length).
-    Zip,
-}
-
-/// `[base]`: the case every axis varies.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BaseSpec {
-    /// `lbox`, `vfunnel` (JSCE funnel) or `efnarc`: the preset geometry.
-    pub test: String,
-    /// A geometry file instead of the preset, relative to the study file.
-    pub geometry: Option<PathBuf>,
-    /// Mix name (default series2).
-    #[serde(default = "default_mix")]
-    pub mix: String,
-    /// A mixes file instead of the shipped data/mixes.toml, relative to the study file.
-    pub mixes: Option<PathBuf>,
-    /// Particle spacing, m.
-    pub dx_m: Real,
-    /// Simulated time after the gate opens, s (default: the geometry's).
-    pub end_time_s: Option<Real>,
-    #[serde(default)]
-    pub restraint: RestraintMode,
-    pub material: Option<Material>,
-    /// Wall slip on (default) or no-slip walls.
-    pub wall_slip: Option<bool>,
-    /// Any further parameter of the case by path (or alias).
-    #[serde(default)]
-    pub set: BTreeMap<String, toml::Value>,
-}
-
-fn default_mix() -> String {
-    "series2".into()
-}
-fn yes() -> bool {
-    true
-}
-
-/// `[outputs]`: what the summary tabulates besides max Delta N, its time and final Delta N.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct OutputsSpec {
-    /// Times (s after the gate opens) at which Delta N gets a column.
-    #[serde(default)]
-    pub delta_n_at_s: Vec<Real>,
-    /// Times at which the L-box flow front (b and nb) gets a column.
-    #[serde(default)]
-    pub front_at_s: Vec<Real>,
-    /// Final N_pass of b and nb.
-    #[serde(default = "yes")]
-    pub final_n_pass: bool,
-    /// V-funnel outflow time of b and nb.
-    #[serde(default = "yes")]
-    pub outflow_time: bool,
-}
-
-impl Default for OutputsSpec {
-    fn default() -> Self {
-        OutputsSpec {
-            delta_n_at_s: vec![],
-            front_at_s: vec![],
-            final_n_pass: true,
-            outflow_time: true,
-        }
-    }
-}
-
-/// A range of values: `start` to `stop` inclusive, by `count` values or by `step`.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RangeSpec {
-    pub start: toml::Value,
-    pub stop: toml::Value,
-    pub count: Option<i64>,
-    pub step: Option<toml::Value>,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AxisSpec {
-    pub param: String,
-    pub values: Option<Vec<toml::Value>>,
-    pub range: Option<RangeSpec>,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GroupSpec {
-    #[serde(default)]
-    pub combine: Combine,
-    pub axis: Vec<AxisSpec>,
-}
-
-/// The study file as written.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StudyFile {
-    pub name: Option<String>,
-    /// What the study reproduces or explores (free text).
-    #[serde(default)]
-    pub description: String,
-    pub base: BaseSpec,
-    #[serde(default)]
-    pub outputs: OutputsSpec,
-    #[serde(default, rename = "group")]
-    pub groups: Vec<GroupSpec>,
-}
 
 /// One parameter value of a case, as the tables print it.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -307,6 +158,29 @@ impl Study {
             file: file.to_string(),
             message: e.to_string().trim_end().to_string(),
         })?;
+        let blake3 = blake3::hash(text.as_bytes()).to_hex().to_string();
+        Study::expand(sf, file, stem, dir, blake3)
+    }
+
+    /// Expands a study built in code; `file` names it in messages and `study.json`, whose
+    /// `file_blake3` is that of the value written as TOML.
+    pub fn from_value(sf: StudyFile, file: &str, dir: &Path) -> Result<Study, StudyError> {
+        let text = toml::to_string(&sf).map_err(|e| StudyError::Parse {
+            file: file.to_string(),
+            message: e.to_string(),
+        })?;
+        let blake3 = blake3::hash(text.as_bytes()).to_hex().to_string();
+        Study::expand(sf, file, "study", dir, blake3)
+    }
+
+    /// Validates and expands a study file's value; `blake3` is its text's.
+    fn expand(
+        sf: StudyFile,
+        file: &str,
+        stem: &str,
+        dir: &Path,
+        blake3: String,
+    ) -> Result<Study, StudyError> {
         let bad = |key: &str, message: String| StudyError::Invalid {
             file: file.to_string(),
             key: key.to_string(),
@@ -501,7 +375,7 @@ impl Study {
             name,
             description: sf.description,
             file: file.to_string(),
-            file_blake3: blake3::hash(text.as_bytes()).to_hex().to_string(),
+            file_blake3: blake3,
             restraint: sf.base.restraint,
             outputs: sf.outputs,
             test: base.test.kind().to_string(),

@@ -4,7 +4,7 @@
 //! form, so the same case files give the same bytes whichever run or shards made them.
 
 use super::{io, read_case, read_study, CaseRecord, SweepError};
-use crate::concrete::{interp, Outcome};
+use crate::concrete::DeltaN;
 use crate::output::write_atomic;
 use crate::sph::Real;
 use crate::study::{value_text, Study, StudyCase};
@@ -25,25 +25,6 @@ pub struct MergeReport {
 pub fn merge(dir: &Path) -> Result<MergeReport, SweepError> {
     let study = read_study(dir)?;
     merge_study(dir, &study)
-}
-
-/// Delta N(t) = N_pass,nb - N_pass,b on the longer of the two time grids (a run that stopped
-/// early keeps its last value).
-pub fn delta_n(b: &Outcome, nb: &Outcome) -> Vec<(Real, Real, Real)> {
-    let t = if nb.time_s.len() > b.time_s.len() {
-        &nb.time_s
-    } else {
-        &b.time_s
-    };
-    t.iter()
-        .map(|&t| {
-            (
-                t,
-                interp(&nb.time_s, &nb.n_pass, t),
-                interp(&b.time_s, &b.n_pass, t),
-            )
-        })
-        .collect()
 }
 
 fn num(v: Real) -> String {
@@ -97,7 +78,8 @@ pub(super) fn merge_study(dir: &Path, study: &Study) -> Result<MergeReport, Swee
         if !lbox {
             continue;
         }
-        for (t, n_nb, n_b) in delta_n(b, nb) {
+        let d = DeltaN::of(b, nb);
+        for ((&t, &n_nb), &n_b) in d.time_s.iter().zip(&d.n_pass_nb).zip(&d.n_pass_b) {
             let mut row = vec![(c.index + 1).to_string()];
             row.extend(c.params.iter().map(|p| value_text(&p.value)));
             row.extend([num(t), num(n_nb), num(n_b), num(n_nb - n_b)]);
@@ -171,20 +153,12 @@ pub(super) fn merge_study(dir: &Path, study: &Study) -> Result<MergeReport, Swee
         if lbox {
             match (b, nb) {
                 (Some(b), Some(nb)) => {
-                    let d = delta_n(b, nb);
-                    // the first maximum
-                    let mut max = (Real::NEG_INFINITY, Real::NAN);
-                    for &(t, x, y) in &d {
-                        if x - y > max.0 {
-                            max = (x - y, t);
-                        }
-                    }
-                    let last = d.last().map(|&(_, x, y)| x - y).unwrap_or(Real::NAN);
+                    let dn = DeltaN::of(b, nb);
+                    let (d, max) = (dn.curve(), dn.max());
+                    let last = d.value.last().copied().unwrap_or(Real::NAN);
                     row.extend([num(max.0), num(max.1), num(last)]);
-                    let times: Vec<Real> = d.iter().map(|p| p.0).collect();
-                    let dn: Vec<Real> = d.iter().map(|p| p.1 - p.2).collect();
                     for &t in &o.delta_n_at_s {
-                        row.push(num(interp(&times, &dn, t)));
+                        row.push(num(d.at(t)));
                     }
                 }
                 _ => row.extend(std::iter::repeat_n(String::new(), 3 + o.delta_n_at_s.len())),

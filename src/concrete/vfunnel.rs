@@ -1,0 +1,131 @@
+//! The V-funnel of [Li2019] (spec section 6): a trapezoidal hopper over a straight outlet,
+//! extruded through its depth, shut by a trap door that opens at t = 0; the material leaving
+//! the outlet is weighed. [`VFunnelSpec::scene`] builds the scene value.
+
+use super::geometry::{gerr, generated_scene, non_negative, positive, GeometryError};
+use crate::scene::schema::{Axis, SolidSpec, StopSpec};
+use crate::scene::{Material, SceneSpec};
+use crate::sph::Real;
+use serde::{Deserialize, Serialize};
+
+/// V-funnel: a trapezoidal hopper over a straight outlet section, extruded through its depth;
+/// a trap door under the outlet opens at t = 0; material leaving the outlet is weighed.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct VFunnelSpec {
+    pub top_width_m: Real,
+    pub outlet_width_m: Real,
+    pub depth_m: Real,
+    pub taper_height_m: Real,
+    pub outlet_height_m: Real,
+    /// Fill level above the outlet's bottom, m (at most the rim).
+    pub fill_height_m: Real,
+    /// Time at rest with the door shut before t = 0, s (>= 0).
+    #[serde(default)]
+    pub settle_s: Real,
+    /// Simulated time after the opening, s (the run stops earlier once empty or at rest).
+    pub end_time_s: Real,
+}
+
+impl VFunnelSpec {
+    pub fn validate(&self) -> Result<(), GeometryError> {
+        positive("top_width_m", self.top_width_m)?;
+        positive("outlet_width_m", self.outlet_width_m)?;
+        positive("depth_m", self.depth_m)?;
+        positive("taper_height_m", self.taper_height_m)?;
+        non_negative("outlet_height_m", self.outlet_height_m)?;
+        positive("fill_height_m", self.fill_height_m)?;
+        non_negative("settle_s", self.settle_s)?;
+        positive("end_time_s", self.end_time_s)?;
+        if self.outlet_width_m >= self.top_width_m {
+            return Err(gerr(
+                "outlet_width_m",
+                format!(
+                    "= {}: expected less than top_width_m = {}",
+                    self.outlet_width_m, self.top_width_m
+                ),
+            ));
+        }
+        let rim = self.outlet_height_m + self.taper_height_m;
+        if self.fill_height_m > rim + 1e-12 {
+            return Err(gerr(
+                "fill_height_m",
+                format!(
+                    "= {}: expected at most the rim, outlet_height_m + taper_height_m = {rim}",
+                    self.fill_height_m
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The inner volume below the fill level, m^3.
+    pub fn fill_volume_m3(&self) -> Real {
+        let (wo, wt, ho, ht) = (
+            self.outlet_width_m,
+            self.top_width_m,
+            self.outlet_height_m,
+            self.taper_height_m,
+        );
+        let f = self.fill_height_m;
+        let area = if f <= ho {
+            wo * f
+        } else {
+            let z = (f - ho).min(ht);
+            let w = wo + (wt - wo) * z / ht;
+            wo * ho + 0.5 * (wo + w) * z
+        };
+        area * self.depth_m
+    }
+
+    /// The scene at spacing `dx` (m) filled with `material`: the funnel (a prism open at the
+    /// outlet and the top), the trap door (as thick as the boundary layers, removed at t = 0),
+    /// the fill, the outlet below the door, and the stop once empty or at rest.
+    pub fn scene(&self, dx: Real, h_over_dx: Real, material: Material) -> SceneSpec {
+        let (wo, wt, d) = (self.outlet_width_m, self.top_width_m, self.depth_m);
+        let (ho, ht) = (self.outlet_height_m, self.taper_height_m);
+        let rim = ho + ht;
+        let layers = (2.0 * h_over_dx).ceil();
+        let t = layers * dx; // door thickness
+        let (a, b, c, e) = (-0.5 * wo, 0.5 * wo, 0.5 * wt, -0.5 * wt);
+        let mut s = generated_scene("vfunnel", dx, h_over_dx, self.settle_s, self.end_time_s, material);
+        s.stop = Some(StopSpec {
+            when_fluid_gone: Some(true),
+            kinetic_energy_below_j: Some(1e-6),
+            fluid_fraction_below: None,
+            min_time_s: 1.0,
+        });
+        s.solids = vec![
+            SolidSpec::prism(
+                "funnel",
+                Axis::Y,
+                vec![[a, 0.0], [b, 0.0], [b, ho], [c, rim], [e, rim], [a, ho]],
+                (0.0, d),
+                vec![0, 3],
+            ),
+            SolidSpec::gate(
+                "trap door",
+                0.0,
+                [-0.5 * wo - t, -t, -0.5 * t],
+                [wo + 2.0 * t, 0.0, 0.0],
+                [0.0, d + 2.0 * t, 0.0],
+            ),
+        ];
+        s.fill([e, 0.0, 0.0], [c, d, self.fill_height_m]);
+        s.outlet([0.0, 0.0, -2.0 * t], [0.0, 0.0, -1.0]);
+        s
+    }
+
+    /// The restraint zone: the whole funnel (spec section 3's default).
+    pub fn restraint_zone(&self) -> Vec<crate::rheology::ZoneBox> {
+        vec![crate::rheology::ZoneBox {
+            min_m: [-0.5 * self.top_width_m, 0.0, 0.0],
+            max_m: [
+                0.5 * self.top_width_m,
+                self.depth_m,
+                self.outlet_height_m + self.taper_height_m,
+            ],
+            max_wall_distance_m: None,
+        }]
+    }
+}
