@@ -16,6 +16,14 @@ pub enum CaseError {
     Sph(#[from] SphError),
 }
 
+impl CaseError {
+    /// Whether the simulation diverged (a result, which the optimiser penalises and the CLI
+    /// exits 3 on), rather than failed to start (bad input).
+    pub fn is_diverged(&self) -> bool {
+        matches!(self, CaseError::Sph(SphError::Diverged { .. }))
+    }
+}
+
 /// What a finished run gives back.
 #[derive(Clone, Debug)]
 pub struct Curves {

@@ -7,6 +7,7 @@
 
 pub mod calibrate;
 pub mod case;
+pub mod check;
 pub mod cli;
 pub mod concrete;
 pub mod converge;

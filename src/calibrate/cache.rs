@@ -2,9 +2,8 @@
 //! [`ConcreteCase::key`] (a blake3 hash of the case, calib's version and git commit). A
 //! repeated fit reads every simulation back; an interrupted one finds those it finished.
 
-use crate::case::{CaseError, Hooks};
+use crate::case::Hooks;
 use crate::concrete::{ConcreteCase, ConcreteError, Outcome};
-use crate::sph::SphError;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -25,11 +24,9 @@ impl Run {
     pub fn simulate(case: &ConcreteCase, hooks: Hooks<'_>) -> Result<Run, ConcreteError> {
         match case.run(hooks) {
             Ok(outcome) => Ok(Run::Finished { outcome }),
-            Err(ConcreteError::Case(CaseError::Sph(e @ SphError::Diverged { .. }))) => {
-                Ok(Run::Diverged {
-                    message: e.to_string(),
-                })
-            }
+            Err(e) if e.is_diverged() => Ok(Run::Diverged {
+                message: e.to_string(),
+            }),
             Err(e) => Err(e),
         }
     }

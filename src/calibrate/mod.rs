@@ -47,6 +47,9 @@ pub enum FitError {
     Uncertainty(String),
     #[error("optimiser: {0}")]
     Optimiser(String),
+    /// A simulation that a job needs (not one the optimiser may penalise) diverged.
+    #[error("diverged: {0}")]
+    Diverged(String),
 }
 
 /// The optimiser.

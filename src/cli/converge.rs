@@ -155,7 +155,7 @@ fn job_from_args(a: &ConvergeArgs) -> anyhow::Result<(ConvergeJob, PathBuf)> {
 
 pub fn run(a: ConvergeArgs) -> anyhow::Result<ExitCode> {
     let (job, out) = job_from_args(&a)?;
-    let pb = super::progress(1, a.quiet);
+    let pb = super::progress(super::Bar::SimulatedMs, 1, a.quiet);
     let quiet = a.quiet;
     let mut on_event = |e: Event| match e {
         Event::Start {

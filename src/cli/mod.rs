@@ -112,18 +112,40 @@ pub fn exit_code(e: &anyhow::Error) -> ExitCode {
     ExitCode::from(1)
 }
 
-/// A progress bar on a terminal, hidden otherwise.
-pub(crate) fn progress(len: u64, quiet: bool) -> indicatif::ProgressBar {
+/// What a progress bar counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Bar {
+    /// Milliseconds of simulated time (a run).
+    SimulatedMs,
+    /// Finished cases of a sweep, with an ETA.
+    Cases,
+    /// No count: a spinner and a message (a fit).
+    Spinner,
+}
+
+/// The CLI's progress bar: on a terminal unless `quiet`, hidden otherwise.
+pub(crate) fn progress(bar: Bar, len: u64, quiet: bool) -> indicatif::ProgressBar {
     use std::io::IsTerminal;
     if quiet || !std::io::stderr().is_terminal() {
         return indicatif::ProgressBar::hidden();
     }
-    let pb = indicatif::ProgressBar::new(len);
-    pb.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} ms simulated  {msg}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    let template = match bar {
+        Bar::SimulatedMs => "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} ms simulated  {msg}",
+        Bar::Cases => "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} cases  {msg}  ETA {eta}",
+        Bar::Spinner => "{spinner} {msg}",
+    };
+    let pb = match bar {
+        Bar::Spinner => indicatif::ProgressBar::new_spinner(),
+        _ => indicatif::ProgressBar::new(len),
+    };
+    if bar != Bar::Spinner {
+        pb.set_style(
+            indicatif::ProgressStyle::with_template(template)
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+    }
+    if bar != Bar::SimulatedMs {
+        pb.enable_steady_tick(std::time::Duration::from_millis(200));
+    }
     pb
 }

@@ -77,7 +77,7 @@ pub fn run_scene(
 ) -> anyhow::Result<case::Curves> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let span_ms = ((spec.end_time_s - spec.start_time_s) * 1000.0).max(1.0) as u64;
-    let pb = super::progress(span_ms, quiet);
+    let pb = super::progress(super::Bar::SimulatedMs, span_ms, quiet);
     let t_start = spec.start_time_s;
     let mut frame = 0usize;
     let mut frame_err: Option<std::io::Error> = None;

@@ -2,6 +2,7 @@
 
 use super::Failure;
 use crate::study::Study;
+use crate::sweep::batch::{self, BatchJob, BatchKind};
 use crate::sweep::{self, Event, Parallelism, SweepJob};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -109,7 +110,7 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
         return emit(kind, a);
     }
     let job = SweepJob::from_args(a)?;
-    let bar = case_progress(job.progress);
+    let bar = super::progress(super::Bar::Cases, 0, !job.progress);
     let terminal = !bar.is_hidden();
     let quiet = job.quiet;
     let on_event = |e: Event| match e {
@@ -174,28 +175,6 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The bar of a sweep (cases done, running, ETA) on a terminal, hidden otherwise.
-fn case_progress(show: bool) -> indicatif::ProgressBar {
-    use std::io::IsTerminal;
-    if !show || !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let pb = indicatif::ProgressBar::new(0);
-    pb.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} cases  {msg}  ETA {eta}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    pb.enable_steady_tick(std::time::Duration::from_millis(200));
-    pb
-}
-
-/// Shell-quotes `s` (single quotes).
-fn sq(s: &str) -> String {
-    format!("'{}'", s.replace('\'', "'\\''"))
-}
-
 fn abs(p: &std::path::Path) -> anyhow::Result<PathBuf> {
     Ok(if p.is_absolute() {
         p.to_path_buf()
@@ -239,101 +218,32 @@ fn emit(kind: EmitArg, a: SweepArgs) -> anyhow::Result<ExitCode> {
     let study_path = abs(&a.study)?;
     let exe = std::env::current_exe()?;
     let cwd = std::env::current_dir()?;
-    let batch = out.join("batch");
-    let (calib, study_s, out_s, cwd_s) = (
-        sq(&exe.display().to_string()),
-        sq(&study_path.display().to_string()),
-        sq(&out.display().to_string()),
-        sq(&cwd.display().to_string()),
-    );
-    let cases = study.cases.len();
-    match kind {
-        EmitArg::Slurm => {
-            let logs = batch.join("logs");
-            std::fs::create_dir_all(&logs)?;
-            let mut head = format!(
-                "#!/bin/bash\n# Written by `calib sweep --emit slurm` for {} ({cases} cases, {n} shards).\n",
-                study.name
-            );
-            if let Some(p) = &a.partition {
-                head += &format!("#SBATCH --partition={p}\n");
-            }
-            if let Some(t) = &a.time {
-                head += &format!("#SBATCH --time={t}\n");
-            }
-            head += &format!("#SBATCH --chdir={}\n", cwd.display());
-            let array = format!(
-                "{head}#SBATCH --job-name=calib-{name}\n#SBATCH --array=1-{n}\n\
-                 #SBATCH --cpus-per-task={c}\n#SBATCH --output={logs}/shard-%a.out\n\
-                 # Each task runs one deterministic slice of the cases; finished cases are skipped,\n\
-                 # so resubmitting the array computes only the missing ones. A killed task leaves\n\
-                 # its unfinished cases missing (case files are written atomically).\n\
-                 set -euo pipefail\n\
-                 exec {calib} sweep {study_s} --out {out_s} --shard \"${{SLURM_ARRAY_TASK_ID}}/{n}\" \\\n    \
-                 --threads \"${{SLURM_CPUS_PER_TASK:-{c}}}\" --quiet\n",
-                name = study.name,
-                c = a.cpus_per_task,
-                logs = logs.display(),
-            );
-            let merge = format!(
-                "{head}#SBATCH --job-name=calib-{name}-merge\n#SBATCH --cpus-per-task=1\n\
-                 #SBATCH --output={logs}/merge.out\n\
-                 # Runs after every array task ended (afterany): it assembles the tables from the\n\
-                 # case files there are and names the missing ones.\n\
-                 set -euo pipefail\nexec {calib} merge {out_s}\n",
-                name = study.name,
-                logs = logs.display(),
-            );
-            let submit = format!(
-                "#!/bin/bash\n# Submits the shard array and the merge job that waits for it.\n\
-                 set -euo pipefail\ncd {cwd_s}\n\
-                 array=$(sbatch --parsable {arr})\n\
-                 merge=$(sbatch --parsable --dependency=afterany:${{array%%;*}} {mer})\n\
-                 echo \"array ${{array%%;*}} merge ${{merge%%;*}}\"\n",
-                arr = sq(&batch.join("shards.sbatch").display().to_string()),
-                mer = sq(&batch.join("merge.sbatch").display().to_string()),
-            );
-            for (name, text) in [
-                ("shards.sbatch", array),
-                ("merge.sbatch", merge),
-                ("submit.sh", submit),
-            ] {
-                let p = batch.join(name);
-                crate::output::write_atomic(&p, text.as_bytes())?;
-                set_executable(&p)?;
-            }
-            println!("{}", batch.join("submit.sh").display());
-            eprintln!(
-                "wrote {}/{{shards.sbatch,merge.sbatch,submit.sh}}: {cases} cases in {n} array tasks; \
-                 submit with {}",
-                batch.display(),
-                batch.join("submit.sh").display()
-            );
-        }
-        EmitArg::Parallel => {
-            std::fs::create_dir_all(&batch)?;
-            let text = format!(
-                "#!/bin/bash\n# Written by `calib sweep --emit parallel` for {name} ({cases} cases, {n} shards).\n\
-                 # HOSTS: GNU parallel's --sshlogin list (e.g. 2/host1,2/host2, or : for this machine);\n\
-                 # every host must see this folder and calib at the same paths (a shared file system).\n\
-                 set -euo pipefail\ncd {cwd_s}\n\
-                 parallel --sshlogin \"${{HOSTS:-:}}\" --workdir {cwd_s} \\\n    \
-                 {calib} sweep {study_s} --out {out_s} --shard {{}}/{n} --quiet ::: $(seq 1 {n})\n\
-                 {calib} merge {out_s}\n",
-                name = study.name
-            );
-            let p = batch.join("parallel.sh");
-            crate::output::write_atomic(&p, text.as_bytes())?;
-            set_executable(&p)?;
-            println!("{}", p.display());
-        }
+    let job = BatchJob {
+        kind: match kind {
+            EmitArg::Slurm => BatchKind::Slurm,
+            EmitArg::Parallel => BatchKind::Parallel,
+        },
+        study,
+        study_path,
+        out,
+        exe,
+        cwd,
+        array_size: n,
+        partition: a.partition,
+        time: a.time,
+        cpus_per_task: a.cpus_per_task,
+    };
+    let written = batch::write(&job)?;
+    let first = written.last().expect("batch::write writes a script");
+    println!("{}", first.display());
+    if job.kind == BatchKind::Slurm {
+        eprintln!(
+            "wrote {}/{{shards.sbatch,merge.sbatch,submit.sh}}: {} cases in {n} array tasks; \
+             submit with {}",
+            job.out.join("batch").display(),
+            job.study.cases.len(),
+            first.display()
+        );
     }
     Ok(ExitCode::SUCCESS)
-}
-
-fn set_executable(p: &std::path::Path) -> std::io::Result<()> {
-    use std::os::unix::fs::PermissionsExt;
-    let mut perm = std::fs::metadata(p)?.permissions();
-    perm.set_mode(0o755);
-    std::fs::set_permissions(p, perm)
 }

@@ -213,6 +213,13 @@ pub enum ConcreteError {
     Case(#[from] CaseError),
 }
 
+impl ConcreteError {
+    /// Whether the run diverged ([`CaseError::is_diverged`]), rather than could not start.
+    pub fn is_diverged(&self) -> bool {
+        matches!(self, ConcreteError::Case(e) if e.is_diverged())
+    }
+}
+
 impl ConcreteCase {
     /// A case with the preset geometry of `test` ("vfunnel", "efnarc", "lbox").
     pub fn new(test: TestSpec, mix: NamedMix, restraint: bool, dx_m: Real) -> ConcreteCase {
@@ -255,13 +262,7 @@ impl ConcreteCase {
     /// The scene this case runs: geometry at dx, the mix's density, rheology and wall slip.
     pub fn scene(&self) -> Result<SceneSpec, ConcreteError> {
         self.test.validate()?;
-        if !(self.dx_m.is_finite() && self.dx_m > 0.0) {
-            return Err(GeometryError {
-                key: "dx_m".into(),
-                message: format!("= {}: expected a finite value > 0", self.dx_m),
-            }
-            .into());
-        }
+        crate::check::positive("dx_m", self.dx_m).map_err(GeometryError::from)?;
         let (dx, h) = (self.dx_m, self.h_over_dx);
         let mut s = match &self.test {
             TestSpec::Vfunnel(v) => v.scene(dx, h, self.material(v.restraint_zone())),

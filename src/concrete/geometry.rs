@@ -37,20 +37,20 @@ pub(super) fn gerr(key: &str, message: impl Into<String>) -> GeometryError {
     }
 }
 
-pub(super) fn positive(key: &str, v: Real) -> Result<(), GeometryError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(gerr(key, format!("= {v}: expected a finite value > 0")))
+impl From<crate::check::BadValue> for GeometryError {
+    fn from(b: crate::check::BadValue) -> GeometryError {
+        gerr(&b.key, format!("= {}: expected {}", b.value, b.expected))
     }
 }
 
+pub(super) fn positive(key: &str, v: Real) -> Result<(), GeometryError> {
+    crate::check::positive(key, v)?;
+    Ok(())
+}
+
 pub(super) fn non_negative(key: &str, v: Real) -> Result<(), GeometryError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(gerr(key, format!("= {v}: expected a finite value >= 0")))
-    }
+    crate::check::non_negative(key, v)?;
+    Ok(())
 }
 
 impl TestSpec {

@@ -107,13 +107,10 @@ impl Mix {
     /// Range checks; messages name the mix and the key.
     pub fn validate(&self, name: &str) -> Result<(), String> {
         let key = |k: &str, m: String| format!("mix \"{name}\": {k}{m}");
+        // crate::check's error, in the mix's words
+        let bad = |b: crate::check::BadValue| format!("mix \"{name}\": {b}");
         for (k, v) in &self.proportions_kg_m3 {
-            if !(v.is_finite() && *v >= 0.0) {
-                return Err(key(
-                    &format!("proportions_kg_m3.{k}"),
-                    format!(" = {v}: expected a finite value >= 0"),
-                ));
-            }
+            crate::check::non_negative(&format!("proportions_kg_m3.{k}"), *v).map_err(bad)?;
         }
         let rho = self.density();
         if !(rho.is_finite() && rho > 0.0) {
@@ -140,40 +137,24 @@ impl Mix {
             .validate()
             .map_err(|m| format!("mix \"{name}\": vgm.{m}"))?;
         let r = &self.restraint;
-        if !(r.strain_limit.is_finite() && r.strain_limit > 0.0) {
-            return Err(key(
-                "restraint.strain_limit",
-                format!(" = {}: expected a finite value > 0", r.strain_limit),
-            ));
-        }
+        crate::check::positive("restraint.strain_limit", r.strain_limit).map_err(bad)?;
         for (k, v) in [("restraint.a_pa", r.a_pa), ("restraint.b_pa", r.b_pa)] {
-            if !v.is_finite() {
-                return Err(key(k, format!(" = {v}: expected a finite number")));
-            }
+            crate::check::finite(k, v).map_err(bad)?;
         }
         let w = &self.wall_slip;
         for (k, v) in [
             ("wall_slip.yield_stress_pa", w.yield_stress_pa),
             ("wall_slip.viscosity_pa_s_per_m", w.viscosity_pa_s_per_m),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(key(k, format!(" = {v}: expected a finite value >= 0")));
-            }
+            crate::check::non_negative(k, v).map_err(bad)?;
         }
-        if !(w.creep_speed_m_s.is_finite() && w.creep_speed_m_s > 0.0) {
-            return Err(key(
-                "wall_slip.creep_speed_m_s",
-                format!(" = {}: expected a finite value > 0", w.creep_speed_m_s),
-            ));
-        }
+        crate::check::positive("wall_slip.creep_speed_m_s", w.creep_speed_m_s).map_err(bad)?;
         if let Some(b) = &self.bingham {
             for (k, v) in [
                 ("bingham.yield_stress_pa", b.yield_stress_pa),
                 ("bingham.plastic_viscosity_pa_s", b.plastic_viscosity_pa_s),
             ] {
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(key(k, format!(" = {v}: expected a finite value >= 0")));
-                }
+                crate::check::non_negative(k, v).map_err(bad)?;
             }
         }
         Ok(())

@@ -1,34 +1,17 @@
 //! The reproduction report: the paper's claims (spec section 7) as checks with measured values,
 //! plots, provenance; and the nightly comparison with an accepted reference.
 //!
-//! The stages that produce the inputs (fits, studies) run elsewhere ([`crate::cli`]); this
-//! module turns [`ReportInputs`] into [`Report`] (checks) and renders `index.html`,
-//! `report.md` and `report.json`.
+//! [`pipeline`] runs the stages that produce the inputs (fits, studies, ladders: calibrate,
+//! sweep and converge); this module turns [`ReportInputs`] into [`Report`] (checks) and renders
+//! `index.html`, `report.md` and `report.json`.
 
 pub mod html;
+pub mod pipeline;
 pub mod plot;
 
 use serde::{Deserialize, Serialize};
 
-/// A curve sampled in time.
-#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
-pub struct Curve {
-    pub time_s: Vec<f64>,
-    pub value: Vec<f64>,
-}
-
-impl Curve {
-    pub fn at(&self, t: f64) -> f64 {
-        crate::concrete::interp(&self.time_s, &self.value, t)
-    }
-    pub fn points(&self) -> Vec<(f64, f64)> {
-        self.time_s
-            .iter()
-            .copied()
-            .zip(self.value.iter().copied())
-            .collect()
-    }
-}
+pub use crate::concrete::TimeCurve;
 
 /// The fitted restraint parameters of one series.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
@@ -53,12 +36,12 @@ pub struct FitSummary {
 pub struct VfunnelSeries {
     pub mix: String,
     /// The data the fit used (time, mass).
-    pub data: Curve,
+    pub data: TimeCurve,
     /// What the data are (provenance line).
     pub data_source: String,
     /// With restraint at the fitted a, b, and without.
-    pub b: Curve,
-    pub nb: Curve,
+    pub b: TimeCurve,
+    pub nb: TimeCurve,
     pub fill_mass_kg: f64,
     pub outflow_time_b_s: Option<f64>,
     pub outflow_time_nb_s: Option<f64>,
@@ -71,9 +54,9 @@ pub struct LboxSeries {
     pub mix: String,
     pub columns: u32,
     pub fluid_particles: usize,
-    pub delta_n: Curve,
+    pub delta_n: TimeCurve,
     /// Flow front without restraint, m beyond the gate.
-    pub front_nb_m: Curve,
+    pub front_nb_m: TimeCurve,
 }
 
 /// Max Delta N over theta_f (x) and phi (y).
@@ -171,7 +154,7 @@ fn check(
 }
 
 /// RMS of (curve - data) at the data's times, as a fraction of `scale`.
-fn rms_rel(curve: &Curve, data: &Curve, scale: f64) -> Option<f64> {
+fn rms_rel(curve: &TimeCurve, data: &TimeCurve, scale: f64) -> Option<f64> {
     if data.time_s.is_empty() || curve.time_s.is_empty() || !(scale > 0.0) {
         return None;
     }
@@ -185,7 +168,7 @@ fn rms_rel(curve: &Curve, data: &Curve, scale: f64) -> Option<f64> {
 }
 
 /// Mean of (curve - data) at the data's times over `scale` (> 0: the curve runs ahead).
-fn mean_rel(curve: &Curve, data: &Curve, scale: f64) -> Option<f64> {
+fn mean_rel(curve: &TimeCurve, data: &TimeCurve, scale: f64) -> Option<f64> {
     if data.time_s.is_empty() || curve.time_s.is_empty() || !(scale > 0.0) {
         return None;
     }
@@ -198,7 +181,7 @@ fn mean_rel(curve: &Curve, data: &Curve, scale: f64) -> Option<f64> {
     Some(s / data.time_s.len() as f64 / scale)
 }
 
-fn max_of(c: &Curve) -> Option<(f64, f64)> {
+fn max_of(c: &TimeCurve) -> Option<(f64, f64)> {
     c.time_s
         .iter()
         .zip(&c.value)
@@ -578,9 +561,9 @@ pub fn markdown(r: &Report) -> String {
 mod tests {
     use super::*;
 
-    fn curve(f: impl Fn(f64) -> f64) -> Curve {
+    fn curve(f: impl Fn(f64) -> f64) -> TimeCurve {
         let t: Vec<f64> = (0..31).map(|k| 0.1 * k as f64).collect();
-        Curve {
+        TimeCurve {
             value: t.iter().map(|&x| f(x)).collect(),
             time_s: t,
         }

@@ -6,6 +6,7 @@
 
 use super::error::{Reporter, SceneError};
 use super::geometry::{polygon_crossing, polygon_signed_area};
+use crate::check::{self, BadValue};
 use crate::rheology::RheologyConfig;
 use crate::sph::Real;
 use serde::{Deserialize, Serialize};
@@ -570,26 +571,19 @@ fn fmt_v3(v: &V3) -> String {
 }
 
 impl Check<'_> {
+    /// [`crate::check`]'s error with the file.
+    fn wrap(&self, r: Result<Real, BadValue>) -> Result<(), SceneError> {
+        r.map(|_| ())
+            .map_err(|b| self.r.value(&b.key, &b.value, &b.expected))
+    }
     fn positive(&self, key: &str, v: Real) -> Result<(), SceneError> {
-        if v.is_finite() && v > 0.0 {
-            Ok(())
-        } else {
-            Err(self.r.value(key, v, "a finite value > 0"))
-        }
+        self.wrap(check::positive(key, v))
     }
     fn non_negative(&self, key: &str, v: Real) -> Result<(), SceneError> {
-        if v.is_finite() && v >= 0.0 {
-            Ok(())
-        } else {
-            Err(self.r.value(key, v, "a finite value >= 0"))
-        }
+        self.wrap(check::non_negative(key, v))
     }
     fn finite(&self, key: &str, v: Real) -> Result<(), SceneError> {
-        if v.is_finite() {
-            Ok(())
-        } else {
-            Err(self.r.value(key, v, "a finite number"))
-        }
+        self.wrap(check::finite(key, v))
     }
     fn finite3(&self, key: &str, v: &V3) -> Result<(), SceneError> {
         if v.iter().all(|c| c.is_finite()) {

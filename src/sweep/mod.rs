@@ -13,6 +13,7 @@
 //! - `delta_n.csv`, `summary.csv`, `summary.md`: the tables, written by an unsharded run or by
 //!   `calib merge` only (see [`tables`]).
 
+pub mod batch;
 pub mod tables;
 
 use crate::concrete::{ConcreteCase, Outcome};

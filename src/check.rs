@@ -1,0 +1,60 @@
+//! The range checks of input values (files, keys, options), one error shape for all:
+//! `KEY = VALUE: expected WHAT`. Each layer wraps [`BadValue`] into its own error with the
+//! file or table it knows (`SceneError`, `GeometryError`, `MixError`).
+
+use crate::sph::Real;
+
+/// A value outside its range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{key} = {value}: expected {expected}")]
+pub struct BadValue {
+    /// The key (or option) at fault, e.g. `solid[2].radius_m`.
+    pub key: String,
+    /// The value as given.
+    pub value: String,
+    /// What was expected, e.g. `a finite value > 0`.
+    pub expected: String,
+}
+
+fn check(key: &str, v: Real, ok: bool, expected: &str) -> Result<Real, BadValue> {
+    if ok {
+        Ok(v)
+    } else {
+        Err(BadValue {
+            key: key.to_string(),
+            value: v.to_string(),
+            expected: expected.to_string(),
+        })
+    }
+}
+
+/// `v` finite and > 0.
+pub fn positive(key: &str, v: Real) -> Result<Real, BadValue> {
+    check(key, v, v.is_finite() && v > 0.0, "a finite value > 0")
+}
+
+/// `v` finite and >= 0.
+pub fn non_negative(key: &str, v: Real) -> Result<Real, BadValue> {
+    check(key, v, v.is_finite() && v >= 0.0, "a finite value >= 0")
+}
+
+/// `v` finite.
+pub fn finite(key: &str, v: Real) -> Result<Real, BadValue> {
+    check(key, v, v.is_finite(), "a finite number")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_name_the_key_the_value_and_the_range() {
+        assert_eq!(
+            positive("dx_m", 0.0).unwrap_err().to_string(),
+            "dx_m = 0: expected a finite value > 0"
+        );
+        assert_eq!(non_negative("a", -1.5).unwrap_err().expected, "a finite value >= 0");
+        assert!(finite("t", Real::NAN).is_err());
+        assert_eq!(positive("x", 2.0), Ok(2.0));
+    }
+}

@@ -1,0 +1,374 @@
+//! The report's pipeline: the stages of a [`Profile`] (the fits of both series, the L-box
+//! studies, the V-funnel convergence ladders), run through `calibrate`, `sweep` and `converge`
+//! with caches under the output folder, each timed, into the [`Report`] of checks; and the
+//! writer of its files.
+
+use super::{
+    FitSummary, HeatMap, LboxSeries, Provenance, Report, ReportInputs, Stage, TimeCurve,
+    VfunnelSeries,
+};
+use crate::calibrate::{self, FitJob, Series};
+use crate::concrete::{DeltaN, MixBook};
+use crate::converge::{self, ConvergeJob};
+use crate::output::{self, write_atomic};
+use crate::study::{
+    AxisSpec, BaseSpec, Combine, GroupSpec, OutputsSpec, RestraintMode, Study, StudyFile,
+};
+use crate::sweep::{self, Parallelism, SweepJob};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The quick profile's V-funnel ladder stops here, s: three weighings (0.5, 1.0, 1.5 s) at
+/// a few seconds of simulation per series.
+const QUICK_CONVERGE_END_S: f64 = 1.5;
+
+/// The resolution and effort of a profile.
+#[derive(Clone, Debug)]
+pub struct Profile {
+    pub name: &'static str,
+    pub vfunnel_dx_m: f64,
+    pub fit_max_iters: u64,
+    pub lbox_dx_m: f64,
+    pub lbox_end_s: f64,
+    pub heat_theta_f: Vec<f64>,
+    pub heat_phi: Vec<f64>,
+    /// The V-funnel convergence ladder (both series, restraint on), m.
+    pub converge_ladder_m: Vec<f64>,
+    /// Its simulated time, s (None: the preset's, to the funnel's emptying).
+    pub converge_end_s: Option<f64>,
+}
+
+impl Profile {
+    /// Minutes, coarse (dx = 25-30 mm): for the test suite and a first look.
+    pub fn quick() -> Profile {
+        Profile {
+                name: "quick",
+                vfunnel_dx_m: 0.025,
+                fit_max_iters: 4,
+                lbox_dx_m: 0.03,
+                lbox_end_s: 2.0,
+                heat_theta_f: vec![0.22, 0.32],
+                heat_phi: vec![0.15, 0.25],
+                converge_ladder_m: vec![0.03, 0.025, 0.02],
+                converge_end_s: Some(QUICK_CONVERGE_END_S),
+        }
+    }
+
+    /// Under 60 minutes on 2 cores (dx = 15 mm).
+    pub fn nightly() -> Profile {
+        Profile {
+                name: "nightly",
+                vfunnel_dx_m: 0.015,
+                fit_max_iters: 12,
+                lbox_dx_m: 0.015,
+                lbox_end_s: 3.0,
+                heat_theta_f: vec![0.22, 0.27, 0.32],
+                heat_phi: vec![0.15, 0.20, 0.25],
+                converge_ladder_m: converge::LADDER_M.to_vec(),
+                converge_end_s: None,
+        }
+    }
+
+    /// The paper's resolution (dx = 10 mm): hours.
+    pub fn paper() -> Profile {
+        Profile {
+                name: "paper",
+                vfunnel_dx_m: 0.01,
+                fit_max_iters: 20,
+                lbox_dx_m: 0.01,
+                lbox_end_s: 3.0,
+                heat_theta_f: vec![0.22, 0.27, 0.32],
+                heat_phi: vec![0.15, 0.20, 0.25],
+                converge_ladder_m: converge::LADDER_M.to_vec(),
+                converge_end_s: None,
+        }
+    }
+}
+
+/// Writes index.html, report.md and report.json into `out`.
+pub fn write_all(r: &Report, out: &Path) -> anyhow::Result<()> {
+    write_atomic(&out.join("report.json"), &serde_json::to_vec_pretty(r)?)?;
+    write_atomic(&out.join("report.md"), super::markdown(r).as_bytes())?;
+    write_atomic(&out.join("index.html"), super::html::render(r).as_bytes())?;
+    Ok(())
+}
+
+fn timed<T>(
+    stages: &mut Vec<Stage>,
+    name: &str,
+    f: impl FnOnce() -> anyhow::Result<(T, String)>,
+) -> Option<T> {
+    let t0 = Instant::now();
+    let r = f();
+    let wall_s = t0.elapsed().as_secs_f64();
+    match r {
+        Ok((v, status)) => {
+            stages.push(Stage {
+                name: name.into(),
+                wall_s,
+                status,
+            });
+            Some(v)
+        }
+        Err(e) => {
+            stages.push(Stage {
+                name: name.into(),
+                wall_s,
+                status: format!("failed: {e:#}"),
+            });
+            None
+        }
+    }
+}
+
+/// Runs the stages of `p` (fits, studies) with caches under `out` and checks the results.
+pub fn build(p: &Profile, out: &Path, cache: &Path, quiet: bool) -> anyhow::Result<Report> {
+    let t0 = Instant::now();
+    let book = MixBook::shipped();
+    let mut stages = Vec::new();
+    let mut vfunnel = Vec::new();
+    for mix in ["series1", "series2"] {
+        let data_path = PathBuf::from(format!("data/{mix}.csv"));
+        let got = timed(
+            &mut stages,
+            &format!("fit {mix} (dx = {} m)", p.vfunnel_dx_m),
+            || {
+                let data = Series::load(&data_path)?;
+                let m = book.get(mix)?;
+                let (ta, tb) = (m.mix.restraint.a_pa, m.mix.restraint.b_pa);
+                let mut job = FitJob::new(data.clone(), m, cache.to_path_buf());
+                job.dx_m = p.vfunnel_dx_m;
+                job.max_iters = p.fit_max_iters;
+                let quiet_line = quiet;
+                let (rep, curves) = calibrate::fit(&job, move |pr: &calibrate::Progress| {
+                    if !quiet_line {
+                        eprintln!(
+                            "  fit {mix}: iteration {} evaluations {} best cost {:.4} kg",
+                            pr.iteration, pr.evaluations, pr.best_cost_kg
+                        );
+                    }
+                })?;
+                let u = rep.uncertainty.as_ref();
+                let fit = FitSummary {
+                    a_pa: rep.a_pa,
+                    b_pa: rep.b_pa,
+                    se_a_pa: u.and_then(|u| u.standard_error_a_pa),
+                    se_b_pa: u.and_then(|u| u.standard_error_b_pa),
+                    correlation: u.and_then(|u| u.correlation),
+                    identifiability: u.map_or_else(
+                        || rep.uncertainty_error.clone().unwrap_or_default(),
+                        |u| u.verdict.clone(),
+                    ),
+                    cost_kg: rep.cost_kg,
+                    evaluations: rep.evaluations as usize,
+                    table_a_pa: ta,
+                    table_b_pa: tb,
+                };
+                let status = format!(
+                    "{} simulations run, {} from the cache",
+                    rep.simulations_run, rep.simulations_cached
+                );
+                let series = VfunnelSeries {
+                    mix: mix.into(),
+                    data: TimeCurve {
+                        time_s: data.time_s.clone(),
+                        value: data.mass_kg.clone(),
+                    },
+                    data_source: data
+                        .header
+                        .get("source")
+                        .cloned()
+                        .unwrap_or_else(|| data_path.display().to_string()),
+                    b: TimeCurve {
+                        time_s: curves.fitted.time_s.clone(),
+                        value: curves.fitted.outflow_mass_kg.clone(),
+                    },
+                    nb: TimeCurve {
+                        time_s: curves.no_restraint.time_s.clone(),
+                        value: curves.no_restraint.outflow_mass_kg.clone(),
+                    },
+                    fill_mass_kg: curves.fitted.fill_mass_kg,
+                    outflow_time_b_s: curves.fitted.outflow_time_s,
+                    outflow_time_nb_s: curves.no_restraint.outflow_time_s,
+                    fit: Some(fit),
+                };
+                Ok((series, status))
+            },
+        );
+        if let Some(s) = got {
+            vfunnel.push(s);
+        }
+    }
+    // L-box: series 1 and 2, 2 and 3 columns
+    let series_study = StudyFile {
+        name: Some("report-series".into()),
+        description: "calib report: series 1 and 2, L-box with 2 and 3 columns".into(),
+        base: BaseSpec::new("lbox", "series2", p.lbox_dx_m, p.lbox_end_s, RestraintMode::Both),
+        outputs: OutputsSpec {
+            delta_n_at_s: vec![0.5, 1.0, 2.0],
+            front_at_s: vec![0.5, 0.6],
+            ..OutputsSpec::default()
+        },
+        groups: vec![GroupSpec {
+            combine: Combine::Grid,
+            axis: vec![
+                AxisSpec::values("mix", vec!["series1".into(), "series2".into()]),
+                AxisSpec::values("columns", vec![2.into(), 3.into()]),
+            ],
+        }],
+    };
+    let mut lbox = Vec::new();
+    if let Some(recs) = timed(
+        &mut stages,
+        &format!("L-box series x columns (dx = {} m)", p.lbox_dx_m),
+        || run_study(series_study, &out.join("studies").join("series"), quiet),
+    ) {
+        for r in recs {
+            let (Some(b), Some(nb)) = (&r.b, &r.nb) else {
+                continue;
+            };
+            let columns = match &r.case.test {
+                crate::concrete::TestSpec::Lbox(l) => l.layout().map(|x| x.columns).unwrap_or(0),
+                _ => 0,
+            };
+            lbox.push(LboxSeries {
+                mix: r.case.mix.name.clone(),
+                columns,
+                fluid_particles: b.fluid_particles,
+                delta_n: DeltaN::of(b, nb).curve(),
+                front_nb_m: TimeCurve {
+                    time_s: nb.time_s.clone(),
+                    value: nb.front_m.clone(),
+                },
+            });
+        }
+    }
+    // theta_f x phi
+    let floats = |v: &[f64]| v.iter().map(|&x| toml::Value::Float(x)).collect();
+    let mut base = BaseSpec::new("lbox", "series2", p.lbox_dx_m, p.lbox_end_s, RestraintMode::Both);
+    base.set.insert("columns".into(), 2.into());
+    let heat_study = StudyFile {
+        name: Some("report-theta-phi".into()),
+        description: "calib report: theta_f x phi, series 2, 2 columns".into(),
+        base,
+        outputs: OutputsSpec {
+            delta_n_at_s: vec![1.0, 2.0],
+            ..OutputsSpec::default()
+        },
+        groups: vec![GroupSpec {
+            combine: Combine::Grid,
+            axis: vec![
+                AxisSpec::values("theta_f", floats(&p.heat_theta_f)),
+                AxisSpec::values("phi", floats(&p.heat_phi)),
+            ],
+        }],
+    };
+    let heat_map = timed(
+        &mut stages,
+        &format!("L-box theta_f x phi (dx = {} m)", p.lbox_dx_m),
+        || {
+            let (recs, _) = run_study(heat_study, &out.join("studies").join("theta_phi"), quiet)?;
+            let (nt, np) = (p.heat_theta_f.len(), p.heat_phi.len());
+            let mut grid = vec![vec![None; np]; nt];
+            // grid order: theta_f slowest
+            for (k, r) in recs.iter().enumerate() {
+                if let (Some(b), Some(nb)) = (&r.b, &r.nb) {
+                    let m = DeltaN::of(b, nb).max().0;
+                    if k / np < nt {
+                        grid[k / np][k % np] = m.is_finite().then_some(m);
+                    }
+                }
+            }
+            Ok((
+                HeatMap {
+                    mix: "series2".into(),
+                    theta_f_rad: p.heat_theta_f.clone(),
+                    phi_rad: p.heat_phi.clone(),
+                    max_delta_n: grid,
+                },
+                "ok".to_string(),
+            ))
+        },
+    );
+    // V-funnel ladders, both series, restraint on (sharing the fits' cache)
+    let mut convergence = Vec::new();
+    for mix in ["series1", "series2"] {
+        let got = timed(
+            &mut stages,
+            &format!("V-funnel ladder {mix} (dx = {:?} m)", p.converge_ladder_m),
+            || {
+                let job = ConvergeJob::vfunnel(
+                    book.get(mix)?,
+                    p.converge_ladder_m.clone(),
+                    p.converge_end_s,
+                    cache,
+                );
+                let r = converge::run(&job, &mut |_| {})?;
+                converge::output::write(&out.join("converge").join(mix), &r)?;
+                let status = format!(
+                    "{} simulations run, {} from the cache",
+                    r.provenance.simulations_run, r.provenance.simulations_cached
+                );
+                Ok((r, status))
+            },
+        );
+        if let Some(r) = got {
+            convergence.push(r);
+        }
+    }
+    let inputs = ReportInputs {
+        profile: p.name.into(),
+        dx_m: p.vfunnel_dx_m,
+        vfunnel,
+        lbox,
+        heat_map,
+        stages,
+        convergence,
+    };
+    let (v, c) = output::version();
+    Ok(Report {
+        provenance: Provenance {
+            calib_version: v.into(),
+            git_commit: c.into(),
+            date_utc: output::utc_now(),
+            machine: output::machine(),
+            threads: rayon::current_num_threads(),
+            profile: p.name.into(),
+            total_wall_s: t0.elapsed().as_secs_f64(),
+        },
+        checks: super::checks(&inputs),
+        inputs,
+    })
+}
+
+/// Runs (or resumes) a study built in code into `dir`; returns its case records in expansion
+/// order (missing ones left out).
+fn run_study(
+    file: StudyFile,
+    dir: &Path,
+    quiet: bool,
+) -> anyhow::Result<(Vec<sweep::CaseRecord>, String)> {
+    let study = Study::from_value(file, "calib report", Path::new("."))?;
+    let job = SweepJob {
+        study: study.clone(),
+        out: dir.to_path_buf(),
+        shard: None,
+        threads: None,
+        parallelism: Parallelism::default(),
+        progress: false,
+        quiet,
+    };
+    let rep = sweep::run(&job, &|_| {})?;
+    let recs: Vec<_> = study
+        .cases
+        .iter()
+        .filter_map(|c| sweep::read_case(dir, &c.key))
+        .collect();
+    Ok((
+        recs,
+        format!(
+            "{} cases: {} computed, {} from earlier runs, {} failed",
+            rep.cases, rep.computed, rep.skipped, rep.failed
+        ),
+    ))
+}
