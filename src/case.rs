@@ -42,6 +42,27 @@ pub struct Curves {
 
 impl Curves {
     /// Mass of the initial fluid, kg.
+    /// What `manifest.json` records of this run of `spec` (with `vtk_frames` frames written).
+    pub fn manifest(&self, spec: &SceneSpec, vtk_frames: usize) -> crate::output::run::RunManifest {
+        crate::output::run::RunManifest {
+            scene: spec.origin.clone(),
+            name: spec.name.clone(),
+            dx_m: spec.dx_m,
+            fluid_particles: self.fluid_particles,
+            boundary_particles: self.boundary_particles,
+            particle_mass_kg: self.particle_mass_kg,
+            fill_mass_kg: self.fill_mass_kg(),
+            fill_volume_m3: self.fill_volume_m3,
+            wall_penetration_max_m: self.max_wall_penetration_m(),
+            wall_corrections: self.samples.last().map_or(0, |s| s.wall_corrections),
+            wall_correction_max_m: self.samples.last().map_or(0.0, |s| s.wall_correction_max_m),
+            stop: format!("{:?}", self.stop),
+            steps: self.counters.steps,
+            wall_s: self.wall_s,
+            vtk_frames,
+        }
+    }
+
     pub fn fill_mass_kg(&self) -> Real {
         self.fluid_particles as Real * self.particle_mass_kg
     }

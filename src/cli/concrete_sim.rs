@@ -1,6 +1,6 @@
 //! `calib sim vfunnel|lbox --mix NAME --restraint on|off ...`: the paper's two tests.
 
-use super::sim::{run_scene, SimArgs};
+use super::runner::run_scene;
 use super::Failure;
 use crate::concrete::{ConcreteCase, DeltaN, LBoxSpec, Material, MixBook, Outcome, TestSpec, VFunnelSpec};
 use crate::output;
@@ -206,17 +206,25 @@ pub fn case_from_args(
     Ok(case)
 }
 
-pub fn run(a: SimArgs) -> anyhow::Result<ExitCode> {
-    let test = a.scene.to_str().unwrap_or_default().to_string();
-    let case = case_from_args(&test, &a.concrete, a.dx)?;
-    let both = a.concrete.delta_n || a.concrete.restraint == Some(OnOff::Both);
+/// `calib sim vfunnel|lbox`: the case of the options, run into `out` (default
+/// results/sim-TEST-MIX[-b|-nb]); with both restraint settings also `delta_n.csv`.
+pub fn run(
+    test: &str,
+    c: &ConcreteArgs,
+    dx: Option<f64>,
+    out: Option<PathBuf>,
+    vtk: bool,
+    quiet: bool,
+) -> anyhow::Result<ExitCode> {
+    let case = case_from_args(test, c, dx)?;
+    let both = c.delta_n || c.restraint == Some(OnOff::Both);
     if both && test == "vfunnel" {
         return Err(bad(
             "--restraint both: `calib sim vfunnel` runs one restraint setting (on or off); \
              `calib converge vfunnel` takes both",
         ));
     }
-    let out = a.out.clone().unwrap_or_else(|| {
+    let out = out.unwrap_or_else(|| {
         PathBuf::from("results").join(format!(
             "sim-{test}-{}{}",
             case.mix.name,
@@ -228,8 +236,8 @@ pub fn run(a: SimArgs) -> anyhow::Result<ExitCode> {
         ))
     });
     if both {
-        let b = run_one(&case.with_restraint(true), &out.join("b"), a.vtk, a.quiet)?;
-        let nb = run_one(&case.with_restraint(false), &out.join("nb"), a.vtk, a.quiet)?;
+        let b = run_one(&case.with_restraint(true), &out.join("b"), vtk, quiet)?;
+        let nb = run_one(&case.with_restraint(false), &out.join("nb"), vtk, quiet)?;
         let mut w = csv::Writer::from_writer(Vec::new());
         w.write_record([
             "time [s]",
@@ -260,7 +268,7 @@ pub fn run(a: SimArgs) -> anyhow::Result<ExitCode> {
             out.join("delta_n.csv").display()
         );
     } else {
-        run_one(&case, &out, a.vtk, a.quiet)?;
+        run_one(&case, &out, vtk, quiet)?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -9,6 +9,7 @@ pub mod converge;
 pub mod fit;
 pub mod merge;
 pub mod report;
+mod runner;
 pub mod sim;
 pub mod sweep;
 
