@@ -2,6 +2,7 @@
 //! temporary name in the same folder and renamed into place, so an interrupted run never
 //! leaves a half-written file and never clobbers a finished one with a partial one.
 
+pub mod plot;
 pub mod run;
 pub mod timeseries;
 pub mod vtk;

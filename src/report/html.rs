@@ -1,6 +1,6 @@
 //! index.html: one self-contained file (inline SVG and CSS, no scripts, no network).
 
-use super::plot::{heat_map, line_chart, Line};
+use crate::output::plot::{heat_map, line_chart, mass_time, Line};
 use super::{fmt_opt, Report};
 
 fn esc(s: &str) -> String {
@@ -50,36 +50,13 @@ pub fn render(r: &Report) -> String {
     // V-funnel
     body += "<h2>V-funnel: outflow mass against time (Fig. 9)</h2>\n<div class=\"row\">\n";
     for s in &inp.vfunnel {
-        let lines = [
-            Line {
-                label: "data",
-                points: s.data.points(),
-                colour: 0,
-                markers: true,
-                dashed: false,
-            },
-            Line {
-                label: "b (with restraint, fitted a, b)",
-                points: s.b.points(),
-                colour: 1,
-                markers: false,
-                dashed: false,
-            },
-            Line {
-                label: "nb (without restraint)",
-                points: s.nb.points(),
-                colour: 2,
-                markers: false,
-                dashed: true,
-            },
-        ];
         body += &format!(
             "<figure>{}<figcaption>{}: {}</figcaption></figure>\n",
-            line_chart(
+            mass_time(
                 &format!("V-funnel, {}", s.mix),
-                "time since opening [s]",
-                "outflow mass [kg]",
-                &lines
+                &s.data.points(),
+                ("b (with restraint, fitted a, b)", s.b.points()),
+                ("nb (without restraint)", s.nb.points()),
             ),
             esc(&s.mix),
             esc(&s.data_source)

@@ -7,7 +7,6 @@
 
 pub mod html;
 pub mod pipeline;
-pub mod plot;
 
 use serde::{Deserialize, Serialize};
 

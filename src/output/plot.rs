@@ -1,5 +1,6 @@
-//! SVG plots for the report (plotters' SVG backend: text stays `<text>`, so no font files are
-//! needed and the browser renders the labels).
+//! SVG plots (plotters' SVG backend: text stays `<text>`, so no font files are needed and the
+//! browser renders the labels): line charts, the V-funnel's mass-time plot (the fit's
+//! `fit.svg` and the report's Fig. 9), heat maps.
 
 use plotters::prelude::*;
 
@@ -52,6 +53,40 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, lines: &[Line<'_>])
         let _ = root.present();
     }
     buf
+}
+
+/// The V-funnel's outflow mass against time (Fig. 9): measured points and the simulated curves
+/// with (`b`) and without (`nb`) the restraint, each `(label, points)`, points (s, kg).
+pub fn mass_time(
+    title: &str,
+    data: &[(f64, f64)],
+    b: (&str, Vec<(f64, f64)>),
+    nb: (&str, Vec<(f64, f64)>),
+) -> String {
+    let lines = [
+        Line {
+            label: "data",
+            points: data.to_vec(),
+            colour: 0,
+            markers: true,
+            dashed: false,
+        },
+        Line {
+            label: b.0,
+            points: b.1,
+            colour: 1,
+            markers: false,
+            dashed: false,
+        },
+        Line {
+            label: nb.0,
+            points: nb.1,
+            colour: 2,
+            markers: false,
+            dashed: true,
+        },
+    ];
+    line_chart(title, "time since opening [s]", "outflow mass [kg]", &lines)
 }
 
 fn draw_lines<'b>(
