@@ -39,6 +39,7 @@ pub mod error;
 pub mod geometry;
 pub mod penetration;
 pub mod schema;
+pub mod validate;
 
 pub use construct::Material;
 pub use error::SceneError;

@@ -1,0 +1,245 @@
+//! The steps of a study's expansion: the base case from `[base]`, parameter paths and their
+//! aliases, setting a value by path in the case's JSON, ranges of values.
+
+use super::*;
+
+pub(super) fn base_case(
+    b: &BaseSpec,
+    dir: &Path,
+    bad: &dyn Fn(&str, String) -> StudyError,
+) -> Result<ConcreteCase, StudyError> {
+    let kind = match b.test.as_str() {
+        "lbox" => "lbox",
+        "vfunnel" | "jsce" | "efnarc" => "vfunnel",
+        t => {
+            return Err(bad(
+                "base.test",
+                format!("= {t:?}: expected \"lbox\", \"vfunnel\" or \"efnarc\""),
+            ))
+        }
+    };
+    let test = match &b.geometry {
+        Some(p) => {
+            let path = dir.join(p);
+            let text = std::fs::read_to_string(&path).map_err(|e| {
+                bad(
+                    "base.geometry",
+                    format!("cannot read {}: {e}", path.display()),
+                )
+            })?;
+            let t = TestSpec::parse(&text)
+                .map_err(|e| bad("base.geometry", format!("{}: {e}", path.display())))?;
+            if t.kind() != kind {
+                return Err(bad(
+                    "base.geometry",
+                    format!(
+                        "{} is a {} geometry, but base.test = {:?}",
+                        path.display(),
+                        t.kind(),
+                        b.test
+                    ),
+                ));
+            }
+            t
+        }
+        None => TestSpec::preset(&b.test).expect("known preset"),
+    };
+    let book = match &b.mixes {
+        Some(p) => MixBook::load(&dir.join(p)).map_err(|e| bad("base.mixes", e.to_string()))?,
+        None => MixBook::shipped(),
+    };
+    let mix = book
+        .get(&b.mix)
+        .map_err(|e| bad("base.mix", e.to_string()))?;
+    let mut case = ConcreteCase::new(test, mix, b.restraint != RestraintMode::Off, b.dx_m);
+    if let Some(t) = b.end_time_s {
+        match &mut case.test {
+            TestSpec::Lbox(l) => l.end_time_s = t,
+            TestSpec::Vfunnel(v) => v.end_time_s = t,
+        }
+    }
+    if let Some(m) = b.material {
+        case.material = m;
+    }
+    if let Some(w) = b.wall_slip {
+        case.wall_slip = w;
+    }
+    case.scene().map_err(|e| bad("base", e.to_string()))?;
+    Ok(case)
+}
+
+/// The case path of a parameter name (an alias or a path into the case).
+pub(super) fn resolve_param(name: &str) -> Result<String, String> {
+    let path = ALIASES
+        .iter()
+        .find(|(a, _)| *a == name)
+        .map(|(_, p)| p.to_string())
+        .unwrap_or_else(|| name.to_string());
+    if path.is_empty() || path.split('.').any(|s| s.is_empty()) {
+        return Err(format!(
+            "{name:?}: expected a parameter path such as mix.vgm.viscosity_pa_s"
+        ));
+    }
+    if path == "test" || path == "test.test" {
+        return Err("the test is fixed by base.test: expected a parameter of the test, e.g. test.bars.gap_m".into());
+    }
+    if path == "restraint" {
+        return Err(
+            "the runs are fixed by base.restraint (both, on or off): expected another parameter"
+                .into(),
+        );
+    }
+    if path.starts_with("mix.") && path.ends_with(".name") || path == "mix.name" {
+        return Err("expected `mix` with a mix name to change the mix".into());
+    }
+    Ok(path)
+}
+
+pub(super) fn to_json(v: &toml::Value) -> Value {
+    serde_json::to_value(v).unwrap_or(Value::Null)
+}
+
+/// Applies `(key, path, value)` settings to a case's JSON and returns the case. `mix` goes
+/// first; setting only one of the bar columns and gap clears the other (derived geometry).
+pub(super) fn apply(
+    json: &mut Value,
+    set: &[(String, String, Value)],
+    book: &MixBook,
+    bad: &dyn Fn(&str, String) -> StudyError,
+) -> Result<ConcreteCase, StudyError> {
+    let mut order: Vec<&(String, String, Value)> = set.iter().filter(|s| s.1 == "mix").collect();
+    order.extend(set.iter().filter(|s| s.1 != "mix"));
+    for (key, path, value) in &order {
+        if path == "mix" {
+            let name = value
+                .as_str()
+                .ok_or_else(|| bad(key, format!("= {value}: expected a mix name (a string)")))?;
+            let mix = book.get(name).map_err(|e| bad(key, e.to_string()))?;
+            json["mix"] = serde_json::to_value(mix).expect("mixes serialise");
+            continue;
+        }
+        set_path(json, path, value.clone()).map_err(|m| bad(key, m))?;
+    }
+    let has = |p: &str| set.iter().any(|s| s.1 == p);
+    if has(COLUMNS) && !has(GAP) {
+        set_path(json, GAP, Value::Null).ok();
+    }
+    if has(GAP) && !has(COLUMNS) {
+        set_path(json, COLUMNS, Value::Null).ok();
+    }
+    let case: ConcreteCase = serde_json::from_value(json.clone()).map_err(|e| {
+        let key = order.last().map(|s| s.0.clone()).unwrap_or_default();
+        bad(&key, format!("{e}"))
+    })?;
+    // a key the case does not have is dropped by serde where a struct is not strict: catch it
+    let back = serde_json::to_value(&case).expect("cases serialise");
+    for (key, path, value) in &order {
+        if path != "mix" && !value.is_null() && get_path(&back, path).is_none() {
+            return Err(bad(key, format!("no parameter `{path}` in the case")));
+        }
+    }
+    Ok(case)
+}
+
+pub(super) fn get_path<'a>(v: &'a Value, path: &str) -> Option<&'a Value> {
+    path.split('.').try_fold(v, |v, p| v.get(p))
+}
+
+pub(super) fn set_path(root: &mut Value, path: &str, value: Value) -> Result<(), String> {
+    let parts: Vec<&str> = path.split('.').collect();
+    let mut cur = root;
+    for (i, p) in parts.iter().enumerate() {
+        let here = parts[..i].join(".");
+        let obj = cur
+            .as_object_mut()
+            .ok_or_else(|| format!("`{here}` is a value, not a table: no parameter `{path}`"))?;
+        if i + 1 == parts.len() {
+            obj.insert(p.to_string(), value);
+            return Ok(());
+        }
+        if !obj.contains_key(*p) {
+            let keys: Vec<&String> = obj.keys().collect();
+            return Err(format!(
+                "no parameter `{}`: expected one of {} under `{}`",
+                parts[..=i].join("."),
+                keys.iter()
+                    .map(|k| format!("`{k}`"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                if here.is_empty() { "the case" } else { &here }
+            ));
+        }
+        cur = obj.get_mut(*p).expect("checked");
+    }
+    Ok(())
+}
+
+/// Rounds a generated value to 12 significant digits, so 0.03 + 0.01 k prints as 0.04.
+pub(super) fn tidy(v: f64) -> f64 {
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
+pub(super) fn range_values(r: &RangeSpec) -> Result<Vec<Value>, String> {
+    let num = |v: &toml::Value, k: &str| -> Result<f64, String> {
+        match v {
+            toml::Value::Integer(i) => Ok(*i as f64),
+            toml::Value::Float(f) if f.is_finite() => Ok(*f),
+            v => Err(format!("{k} = {v}: expected a finite number")),
+        }
+    };
+    let (a, b) = (num(&r.start, "start")?, num(&r.stop, "stop")?);
+    let ints = matches!(r.start, toml::Value::Integer(_))
+        && matches!(r.stop, toml::Value::Integer(_))
+        && r.step
+            .as_ref()
+            .is_none_or(|s| matches!(s, toml::Value::Integer(_)));
+    let vals: Vec<f64> = match (r.count, &r.step) {
+        (Some(n), None) => {
+            if n < 1 {
+                return Err(format!(
+                    "count = {n}: the range is empty, expected count >= 1"
+                ));
+            }
+            if n == 1 {
+                if a != b {
+                    return Err(format!(
+                        "count = 1 with start = {a} != stop = {b}: expected count >= 2 (or start = stop)"
+                    ));
+                }
+                vec![a]
+            } else {
+                (0..n)
+                    .map(|k| tidy(a + (b - a) * k as f64 / (n - 1) as f64))
+                    .collect()
+            }
+        }
+        (None, Some(s)) => {
+            let s = num(s, "step")?;
+            if s == 0.0 {
+                return Err("step = 0: expected a step != 0".into());
+            }
+            let m = (b - a) / s;
+            if m < -1e-9 {
+                return Err(format!(
+                    "start = {a}, stop = {b}, step = {s}: the range is empty (the step goes away from stop)"
+                ));
+            }
+            let n = (m + 1e-9).floor() as usize + 1;
+            if n > 100_000 {
+                return Err(format!("{n} values: expected at most 100000"));
+            }
+            (0..n).map(|k| tidy(a + s * k as f64)).collect()
+        }
+        _ => return Err("expected exactly one of `count` or `step`".into()),
+    };
+    Ok(vals
+        .into_iter()
+        .map(|v| {
+            if ints && v.fract() == 0.0 {
+                Value::from(v as i64)
+            } else {
+                Value::from(v)
+            }
+        })
+        .collect())
+}
