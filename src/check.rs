@@ -53,7 +53,10 @@ mod tests {
             positive("dx_m", 0.0).unwrap_err().to_string(),
             "dx_m = 0: expected a finite value > 0"
         );
-        assert_eq!(non_negative("a", -1.5).unwrap_err().expected, "a finite value >= 0");
+        assert_eq!(
+            non_negative("a", -1.5).unwrap_err().expected,
+            "a finite value >= 0"
+        );
         assert!(finite("t", Real::NAN).is_err());
         assert_eq!(positive("x", 2.0), Ok(2.0));
     }

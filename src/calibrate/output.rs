@@ -46,7 +46,12 @@ pub fn plot(report: &FitReport, c: &FitCurves) -> Result<String, String> {
             .zip(o.outflow_mass_kg.iter().copied())
             .collect()
     };
-    let data: Vec<(f64, f64)> = c.time_s.iter().copied().zip(c.data_kg.iter().copied()).collect();
+    let data: Vec<(f64, f64)> = c
+        .time_s
+        .iter()
+        .copied()
+        .zip(c.data_kg.iter().copied())
+        .collect();
     Ok(crate::output::plot::mass_time(
         &title,
         &data,

@@ -2,7 +2,9 @@
 
 use super::runner::run_scene;
 use super::Failure;
-use crate::concrete::{ConcreteCase, DeltaN, LBoxSpec, Material, MixBook, Outcome, TestSpec, VFunnelSpec};
+use crate::concrete::{
+    ConcreteCase, DeltaN, LBoxSpec, Material, MixBook, Outcome, TestSpec, VFunnelSpec,
+};
 use crate::output;
 use crate::scene::schema::ViscosityOperatorKind;
 use anyhow::Context;

@@ -131,7 +131,9 @@ pub(crate) fn progress(bar: Bar, len: u64, quiet: bool) -> indicatif::ProgressBa
         return indicatif::ProgressBar::hidden();
     }
     let template = match bar {
-        Bar::SimulatedMs => "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} ms simulated  {msg}",
+        Bar::SimulatedMs => {
+            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} ms simulated  {msg}"
+        }
         Bar::Cases => "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} cases  {msg}  ETA {eta}",
         Bar::Spinner => "{spinner} {msg}",
     };

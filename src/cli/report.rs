@@ -73,11 +73,16 @@ pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
                 .cache
                 .clone()
                 .unwrap_or_else(|| out.join("cache").join("fit"));
-            let r = pipeline::build(&match a.profile {
-                ProfileArg::Quick => Profile::quick(),
-                ProfileArg::Nightly => Profile::nightly(),
-                ProfileArg::Paper => Profile::paper(),
-            }, &out, &cache, a.quiet)?;
+            let r = pipeline::build(
+                &match a.profile {
+                    ProfileArg::Quick => Profile::quick(),
+                    ProfileArg::Nightly => Profile::nightly(),
+                    ProfileArg::Paper => Profile::paper(),
+                },
+                &out,
+                &cache,
+                a.quiet,
+            )?;
             pipeline::write_all(&r, &out)?;
             eprintln!(
                 "report: {} of {} checks pass -> {}",
@@ -125,4 +130,3 @@ pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
     }
     Ok(ExitCode::SUCCESS)
 }
-

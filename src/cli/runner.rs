@@ -9,7 +9,12 @@ use std::path::Path;
 
 /// Runs `spec` and writes timeseries.csv, steps.csv, scene.resolved.toml, manifest.json (and
 /// with `vtk` the frames) into `out`, each atomically and only after the run.
-pub fn run_scene(spec: &SceneSpec, out: &Path, vtk: bool, quiet: bool) -> anyhow::Result<case::Curves> {
+pub fn run_scene(
+    spec: &SceneSpec,
+    out: &Path,
+    vtk: bool,
+    quiet: bool,
+) -> anyhow::Result<case::Curves> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let span_ms = ((spec.end_time_s - spec.start_time_s) * 1000.0).max(1.0) as u64;
     let pb = super::progress(super::Bar::SimulatedMs, span_ms, quiet);

@@ -21,7 +21,6 @@ pub enum TestSpec {
     Lbox(LBoxSpec),
 }
 
-
 /// A geometry that cannot be built: `key` and what was expected.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
 #[error("{key}: {message}")]

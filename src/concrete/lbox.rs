@@ -1,7 +1,7 @@
 //! The L-box of [Li2019] with a bar mesh (spec section 6): a filled tower, a gate, a
 //! horizontal trough with rows of vertical bars. [`LBoxSpec::scene`] builds the scene value.
 
-use super::geometry::{gerr, generated_scene, non_negative, positive, GeometryError};
+use super::geometry::{generated_scene, gerr, non_negative, positive, GeometryError};
 use crate::scene::schema::{Axis, ProbeSpec, SolidSpec};
 use crate::scene::{Material, SceneSpec};
 use crate::sph::Real;
@@ -217,18 +217,38 @@ impl LBoxSpec {
     /// trough's top and the tower's top), the gate (removed at t = 0), the bars of `layout`
     /// through the floor and above the trough, the tower's fill, and the probes N_pass (past
     /// the first row), the flow front and the particles stopped before the first row.
-    pub fn scene(&self, dx: Real, h_over_dx: Real, layout: &BarLayout, material: Material) -> SceneSpec {
+    pub fn scene(
+        &self,
+        dx: Real,
+        h_over_dx: Real,
+        layout: &BarLayout,
+        material: Material,
+    ) -> SceneSpec {
         let (w, lt, ht) = (self.width_m, self.tower_length_m, self.tower_height_m);
         let (hr, lr) = (self.trough_height_m, self.trough_length_m);
         let layers = (2.0 * h_over_dx).ceil();
         let t = layers * dx;
         let xe = lt + lr;
         let x1 = self.count_line_x(layout);
-        let mut s = generated_scene("lbox", dx, h_over_dx, self.settle_s, self.end_time_s, material);
+        let mut s = generated_scene(
+            "lbox",
+            dx,
+            h_over_dx,
+            self.settle_s,
+            self.end_time_s,
+            material,
+        );
         s.solids.push(SolidSpec::prism(
             "lbox",
             Axis::Y,
-            vec![[0.0, 0.0], [xe, 0.0], [xe, hr], [lt, hr], [lt, ht], [0.0, ht]],
+            vec![
+                [0.0, 0.0],
+                [xe, 0.0],
+                [xe, hr],
+                [lt, hr],
+                [lt, ht],
+                [0.0, ht],
+            ],
             (0.0, w),
             vec![2, 4],
         ));
@@ -269,7 +289,6 @@ impl LBoxSpec {
         ];
         s
     }
-
 
     /// The restraint zone: the gaps between bars and between bar and wall, over the depth of
     /// the bar rows, limited to particles within half the widest gap of a bar or wall (spec

@@ -2,7 +2,7 @@
 //! extruded through its depth, shut by a trap door that opens at t = 0; the material leaving
 //! the outlet is weighed. [`VFunnelSpec::scene`] builds the scene value.
 
-use super::geometry::{gerr, generated_scene, non_negative, positive, GeometryError};
+use super::geometry::{generated_scene, gerr, non_negative, positive, GeometryError};
 use crate::scene::schema::{Axis, SolidSpec, StopSpec};
 use crate::scene::{Material, SceneSpec};
 use crate::sph::Real;
@@ -88,7 +88,14 @@ impl VFunnelSpec {
         let layers = (2.0 * h_over_dx).ceil();
         let t = layers * dx; // door thickness
         let (a, b, c, e) = (-0.5 * wo, 0.5 * wo, 0.5 * wt, -0.5 * wt);
-        let mut s = generated_scene("vfunnel", dx, h_over_dx, self.settle_s, self.end_time_s, material);
+        let mut s = generated_scene(
+            "vfunnel",
+            dx,
+            h_over_dx,
+            self.settle_s,
+            self.end_time_s,
+            material,
+        );
         s.stop = Some(StopSpec {
             when_fluid_gone: Some(true),
             kinetic_energy_below_j: Some(1e-6),

@@ -29,8 +29,8 @@ pub mod gci;
 pub mod output;
 mod qoi;
 
-pub use qoi::{default_times, quantities, Rung};
 use qoi::*;
+pub use qoi::{default_times, quantities, Rung};
 
 pub use gci::{analyse, Analysis, Verdict};
 

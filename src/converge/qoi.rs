@@ -3,7 +3,11 @@
 
 use super::*;
 
-pub(super) fn find(outcomes: &[(Real, bool, Option<Outcome>)], dx: Real, restraint: bool) -> Option<&Outcome> {
+pub(super) fn find(
+    outcomes: &[(Real, bool, Option<Outcome>)],
+    dx: Real,
+    restraint: bool,
+) -> Option<&Outcome> {
     outcomes
         .iter()
         .find(|o| o.0 == dx && o.1 == restraint)

@@ -77,7 +77,8 @@ impl Frames {
     pub fn write(&mut self, world: &World) {
         let Some(dir) = &self.dir else { return };
         if self.error.is_none() {
-            if let Err(e) = vtk::write_frame(world, &dir.join(format!("fluid_{:05}.vtk", self.count)))
+            if let Err(e) =
+                vtk::write_frame(world, &dir.join(format!("fluid_{:05}.vtk", self.count)))
             {
                 self.error = Some(e);
             }

@@ -1,7 +1,7 @@
 //! index.html: one self-contained file (inline SVG and CSS, no scripts, no network).
 
-use crate::output::plot::{heat_map, line_chart, mass_time, Line};
 use super::{fmt_opt, Report};
+use crate::output::plot::{heat_map, line_chart, mass_time, Line};
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;")

@@ -42,45 +42,45 @@ impl Profile {
     /// Minutes, coarse (dx = 25-30 mm): for the test suite and a first look.
     pub fn quick() -> Profile {
         Profile {
-                name: "quick",
-                vfunnel_dx_m: 0.025,
-                fit_max_iters: 4,
-                lbox_dx_m: 0.03,
-                lbox_end_s: 2.0,
-                heat_theta_f: vec![0.22, 0.32],
-                heat_phi: vec![0.15, 0.25],
-                converge_ladder_m: vec![0.03, 0.025, 0.02],
-                converge_end_s: Some(QUICK_CONVERGE_END_S),
+            name: "quick",
+            vfunnel_dx_m: 0.025,
+            fit_max_iters: 4,
+            lbox_dx_m: 0.03,
+            lbox_end_s: 2.0,
+            heat_theta_f: vec![0.22, 0.32],
+            heat_phi: vec![0.15, 0.25],
+            converge_ladder_m: vec![0.03, 0.025, 0.02],
+            converge_end_s: Some(QUICK_CONVERGE_END_S),
         }
     }
 
     /// Under 60 minutes on 2 cores (dx = 15 mm).
     pub fn nightly() -> Profile {
         Profile {
-                name: "nightly",
-                vfunnel_dx_m: 0.015,
-                fit_max_iters: 12,
-                lbox_dx_m: 0.015,
-                lbox_end_s: 3.0,
-                heat_theta_f: vec![0.22, 0.27, 0.32],
-                heat_phi: vec![0.15, 0.20, 0.25],
-                converge_ladder_m: converge::LADDER_M.to_vec(),
-                converge_end_s: None,
+            name: "nightly",
+            vfunnel_dx_m: 0.015,
+            fit_max_iters: 12,
+            lbox_dx_m: 0.015,
+            lbox_end_s: 3.0,
+            heat_theta_f: vec![0.22, 0.27, 0.32],
+            heat_phi: vec![0.15, 0.20, 0.25],
+            converge_ladder_m: converge::LADDER_M.to_vec(),
+            converge_end_s: None,
         }
     }
 
     /// The paper's resolution (dx = 10 mm): hours.
     pub fn paper() -> Profile {
         Profile {
-                name: "paper",
-                vfunnel_dx_m: 0.01,
-                fit_max_iters: 20,
-                lbox_dx_m: 0.01,
-                lbox_end_s: 3.0,
-                heat_theta_f: vec![0.22, 0.27, 0.32],
-                heat_phi: vec![0.15, 0.20, 0.25],
-                converge_ladder_m: converge::LADDER_M.to_vec(),
-                converge_end_s: None,
+            name: "paper",
+            vfunnel_dx_m: 0.01,
+            fit_max_iters: 20,
+            lbox_dx_m: 0.01,
+            lbox_end_s: 3.0,
+            heat_theta_f: vec![0.22, 0.27, 0.32],
+            heat_phi: vec![0.15, 0.20, 0.25],
+            converge_ladder_m: converge::LADDER_M.to_vec(),
+            converge_end_s: None,
         }
     }
 }
@@ -203,7 +203,13 @@ pub fn build(p: &Profile, out: &Path, cache: &Path, quiet: bool) -> anyhow::Resu
     let series_study = StudyFile {
         name: Some("report-series".into()),
         description: "calib report: series 1 and 2, L-box with 2 and 3 columns".into(),
-        base: BaseSpec::new("lbox", "series2", p.lbox_dx_m, p.lbox_end_s, RestraintMode::Both),
+        base: BaseSpec::new(
+            "lbox",
+            "series2",
+            p.lbox_dx_m,
+            p.lbox_end_s,
+            RestraintMode::Both,
+        ),
         outputs: OutputsSpec {
             delta_n_at_s: vec![0.5, 1.0, 2.0],
             front_at_s: vec![0.5, 0.6],
@@ -245,7 +251,13 @@ pub fn build(p: &Profile, out: &Path, cache: &Path, quiet: bool) -> anyhow::Resu
     }
     // theta_f x phi
     let floats = |v: &[f64]| v.iter().map(|&x| toml::Value::Float(x)).collect();
-    let mut base = BaseSpec::new("lbox", "series2", p.lbox_dx_m, p.lbox_end_s, RestraintMode::Both);
+    let mut base = BaseSpec::new(
+        "lbox",
+        "series2",
+        p.lbox_dx_m,
+        p.lbox_end_s,
+        RestraintMode::Both,
+    );
     base.set.insert("columns".into(), 2.into());
     let heat_study = StudyFile {
         name: Some("report-theta-phi".into()),

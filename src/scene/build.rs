@@ -2,16 +2,15 @@
 //! parameters (like DualSPHysics' GenCase, in-process).
 
 use super::error::{Reporter, SceneError};
-use super::geometry::{
-    BoxWalls, Cylinder, Domain, Geometry, Plane, Plate, PointSet, Prism, Shape, Solid,
-};
+use super::geometry::{Domain, Geometry, PointSet, Shape, Solid};
+use super::primitives::{build_probe, make_shape, v3};
 use super::schema::{
-    DomainSpec, IntegratorKind, ParticleMass, ProbeSpec, SceneSpec, SlipWallStrainRate, SolidSpec,
-    SolverSpec, StopSpec, ViscosityOperatorKind, V3,
+    DomainSpec, IntegratorKind, ParticleMass, SceneSpec, SlipWallStrainRate, SolverSpec, StopSpec,
+    ViscosityOperatorKind,
 };
 use crate::sph::{
-    DfsphParams, HalfSpace, Integrator, Probe, ProbeKind, Real, SolidInfo, SolverParams,
-    StopConditions, Vec3, ViscosityOperator, ViscosityParams, WallLaw, WcsphParams, WorldSetup,
+    DfsphParams, HalfSpace, Integrator, Real, SolidInfo, SolverParams, StopConditions, Vec3,
+    ViscosityOperator, ViscosityParams, WallLaw, WcsphParams, WorldSetup,
 };
 use std::sync::Arc;
 
@@ -22,10 +21,6 @@ const DEFAULT_CFL_ACOUSTIC: Real = 0.25;
 /// The default sound speed is this many times the largest expected flow speed.
 const SOUND_SPEED_OVER_FLOW_SPEED: Real = 10.0;
 
-fn v3(a: &V3) -> Vec3 {
-    Vec3(*a)
-}
-
 /// The geometry of a validated scene before any fluid is placed.
 struct Layout {
     dx: Real,
@@ -35,74 +30,6 @@ struct Layout {
     domain: Domain,
     /// Boundary points of each solid, as sampled (before clipping to the domain and dedupe).
     samples: Vec<Vec<Vec3>>,
-}
-
-fn make_shape(spec: &SolidSpec, spacing: Real, layers: usize) -> Shape {
-    match spec {
-        SolidSpec::Box {
-            min_m,
-            max_m,
-            open_faces,
-            ..
-        } => {
-            let mut closed = [true; 6];
-            for f in open_faces {
-                closed[f.index()] = false;
-            }
-            Shape::Box(BoxWalls {
-                min: v3(min_m),
-                max: v3(max_m),
-                closed,
-            })
-        }
-        SolidSpec::Plane {
-            point_m, normal, ..
-        } => Shape::Plane(Plane {
-            point: v3(point_m),
-            normal: v3(normal).normalized(),
-        }),
-        SolidSpec::Rectangle {
-            corner_m,
-            edge1_m,
-            edge2_m,
-            ..
-        } => Shape::Plate(Plate::new(
-            v3(corner_m),
-            v3(edge1_m),
-            v3(edge2_m),
-            layers as Real * spacing,
-        )),
-        SolidSpec::Cylinder {
-            axis,
-            center_m,
-            radius_m,
-            from_m,
-            to_m,
-            ..
-        } => Shape::Cylinder(Cylinder {
-            axis: axis.index(),
-            center: v3(center_m),
-            radius: *radius_m,
-            from: *from_m,
-            to: *to_m,
-        }),
-        SolidSpec::Prism {
-            axis,
-            polygon_m,
-            from_m,
-            to_m,
-            open_edges,
-            caps,
-            ..
-        } => Shape::Prism(Prism::new(
-            axis.index(),
-            polygon_m.clone(),
-            *from_m,
-            *to_m,
-            open_edges,
-            *caps,
-        )),
-    }
 }
 
 /// The most lattice points one fluid block may hold: a solver particle costs about 3 kB with its
@@ -682,40 +609,5 @@ impl SceneSpec {
             .map_err(|(k, d)| self.reporter().other(&k, d))?;
         out.stop = Some(self.resolved_stop());
         Ok(out)
-    }
-}
-
-fn build_probe(p: &ProbeSpec) -> Probe {
-    let kind = match p {
-        ProbeSpec::CountPast {
-            point_m, normal, ..
-        } => ProbeKind::CountPast(HalfSpace::new(v3(point_m), v3(normal))),
-        ProbeSpec::Front {
-            origin_m,
-            direction,
-            within_point_m,
-            within_normal,
-            ..
-        } => ProbeKind::Front {
-            origin: v3(origin_m),
-            direction: v3(direction).normalized(),
-            within: within_point_m
-                .zip(*within_normal)
-                .map(|(p, n)| HalfSpace::new(v3(&p), v3(&n))),
-        },
-        ProbeSpec::CountSlow {
-            min_m,
-            max_m,
-            max_speed_m_s,
-            ..
-        } => ProbeKind::CountSlow {
-            min: v3(min_m),
-            max: v3(max_m),
-            max_speed: *max_speed_m_s,
-        },
-    };
-    Probe {
-        name: p.name().to_string(),
-        kind,
     }
 }

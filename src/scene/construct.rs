@@ -3,8 +3,8 @@
 //! its default, so a generated scene is the same value as its `scene.resolved.toml`.
 
 use super::schema::{
-    Axis, FluidBlockSpec, FluidSpec, OutletSpec, ProbeSpec, SceneSpec, SolidSpec, SolverSpec, V3,
-    WallSlipSpec,
+    Axis, FluidBlockSpec, FluidSpec, OutletSpec, ProbeSpec, SceneSpec, SolidSpec, SolverSpec,
+    WallSlipSpec, V3,
 };
 use crate::rheology::RheologyConfig;
 use crate::sph::Real;
@@ -95,7 +95,13 @@ impl SolidSpec {
 
     /// A gate: the plate spanned by `edge1_m` and `edge2_m` from `corner_m` (m), removed at
     /// simulated time `remove_at_s` (s).
-    pub fn gate(name: &str, remove_at_s: Real, corner_m: V3, edge1_m: V3, edge2_m: V3) -> SolidSpec {
+    pub fn gate(
+        name: &str,
+        remove_at_s: Real,
+        corner_m: V3,
+        edge1_m: V3,
+        edge2_m: V3,
+    ) -> SolidSpec {
         SolidSpec::Rectangle {
             name: Some(name.to_string()),
             remove_at_s: Some(remove_at_s),

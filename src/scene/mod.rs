@@ -38,6 +38,7 @@ pub mod construct;
 pub mod error;
 pub mod geometry;
 pub mod penetration;
+mod primitives;
 pub mod schema;
 pub mod validate;
 

@@ -175,7 +175,13 @@ pub struct StudyFile {
 impl BaseSpec {
     /// The base case of a preset `test` with `mix` at spacing `dx_m` (m), simulated for
     /// `end_time_s` (s) with `restraint`; every other key at its file default.
-    pub fn new(test: &str, mix: &str, dx_m: Real, end_time_s: Real, restraint: RestraintMode) -> Self {
+    pub fn new(
+        test: &str,
+        mix: &str,
+        dx_m: Real,
+        end_time_s: Real,
+        restraint: RestraintMode,
+    ) -> Self {
         BaseSpec {
             test: test.into(),
             geometry: None,

@@ -57,7 +57,6 @@ pub const ALIASES: &[(&str, &str)] = &[
 const COLUMNS: &str = "test.bars.columns";
 const GAP: &str = "test.bars.gap_m";
 
-
 /// One parameter value of a case, as the tables print it.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Param {

@@ -65,8 +65,8 @@ use serde::{Deserialize, Serialize};
 mod local_model;
 mod valley;
 
-pub use local_model::{local_model, LocalModel};
 use local_model::*;
+pub use local_model::{local_model, LocalModel};
 use valley::*;
 
 /// Finite-difference step, fraction of the bound width.

@@ -357,7 +357,6 @@ mod tests {
         assert!(polygon_crossing(&spike).is_some());
     }
 
-
     #[test]
     fn square_prism_samples_like_a_box() {
         let p = Prism::new(

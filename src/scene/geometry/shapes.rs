@@ -425,7 +425,6 @@ mod tests {
         assert!(!c.inside_body(Vec3::new(1.1, 3.5, 2.1)));
     }
 
-
     #[test]
     fn box_sampling_count() {
         // layer 0 of a unit cube at spacing 0.1: the cells of the shell [-0.1, 1.1]^3 less
