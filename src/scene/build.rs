@@ -4,22 +4,9 @@
 use super::error::{Reporter, SceneError};
 use super::geometry::{Domain, Geometry, PointSet, Shape, Solid};
 use super::primitives::{build_probe, make_shape, v3};
-use super::schema::{
-    DomainSpec, IntegratorKind, ParticleMass, SceneSpec, SlipWallStrainRate, SolverSpec, StopSpec,
-    ViscosityOperatorKind,
-};
-use crate::sph::{
-    DfsphParams, HalfSpace, Integrator, Real, SolidInfo, SolverParams, StopConditions, Vec3,
-    ViscosityOperator, ViscosityParams, WallLaw, WcsphParams, WorldSetup,
-};
+use super::schema::{DomainSpec, ParticleMass, SceneSpec};
+use crate::sph::{HalfSpace, Real, SolidInfo, Vec3, WorldSetup};
 use std::sync::Arc;
-
-/// Default delta-SPH coefficient [Molteni2009].
-const DEFAULT_DELTA: Real = 0.1;
-/// Default acoustic CFL number.
-const DEFAULT_CFL_ACOUSTIC: Real = 0.25;
-/// The default sound speed is this many times the largest expected flow speed.
-const SOUND_SPEED_OVER_FLOW_SPEED: Real = 10.0;
 
 /// The geometry of a validated scene before any fluid is placed.
 struct Layout {
@@ -442,144 +429,6 @@ impl SceneSpec {
             }
         }
         Ok((out, volume))
-    }
-
-    /// The DFSPH or WCSPH parameters; Err((key, message)).
-    fn solver_params(&self, domain: &Domain) -> Result<SolverParams, (String, String)> {
-        let s = self.resolved_solver(domain)?;
-        let d = SolverParams::default();
-        let dfsph = DfsphParams::default();
-        let visc = ViscosityParams::default();
-        let integrator = match s.integrator {
-            IntegratorKind::Dfsph => Integrator::Dfsph(DfsphParams {
-                density_tolerance: s.density_tolerance.unwrap_or(dfsph.density_tolerance),
-                divergence_tolerance: s.divergence_tolerance.unwrap_or(dfsph.divergence_tolerance),
-                divergence_solver: s.divergence_solver.unwrap_or(dfsph.divergence_solver),
-                min_iterations: s.min_iterations.unwrap_or(dfsph.min_iterations),
-                max_iterations: s.max_iterations.unwrap_or(dfsph.max_iterations),
-            }),
-            IntegratorKind::Wcsph => Integrator::Wcsph(WcsphParams {
-                sound_speed_m_s: s.sound_speed_m_s.unwrap_or(0.0),
-                delta: s.delta.unwrap_or(DEFAULT_DELTA),
-                cfl_acoustic: s.cfl_acoustic.unwrap_or(DEFAULT_CFL_ACOUSTIC),
-            }),
-        };
-        Ok(SolverParams {
-            integrator,
-            viscosity: ViscosityParams {
-                tolerance: s.viscosity_tolerance.unwrap_or(visc.tolerance),
-                max_iterations: s.viscosity_max_iterations.unwrap_or(visc.max_iterations),
-                boundary_factor: s.viscosity_boundary_factor.unwrap_or(visc.boundary_factor),
-                operator: match s.viscosity_operator.unwrap_or_default() {
-                    ViscosityOperatorKind::Laplacian => ViscosityOperator::Laplacian,
-                    ViscosityOperatorKind::StressDivergence => {
-                        ViscosityOperator::StressDivergence {
-                            stabilisation: s.viscosity_stabilisation.unwrap_or(
-                                crate::sph::viscosity::stress_divergence::DEFAULT_STABILISATION,
-                            ),
-                        }
-                    }
-                },
-                wall_law: match &self.wall_slip {
-                    None => WallLaw::NoSlip,
-                    Some(w) => WallLaw::YieldSlip {
-                        yield_stress_pa: w.yield_stress_pa,
-                        viscosity_pa_s_per_m: w.viscosity_pa_s_per_m,
-                        creep_speed_m_s: w.creep_speed_m_s,
-                        no_slip_strain_rate: w.strain_rate == SlipWallStrainRate::NoSlip,
-                    },
-                },
-            },
-            cfl: s.cfl.unwrap_or(d.cfl),
-            max_dt_s: s.max_dt_s.unwrap_or(d.max_dt_s),
-            min_dt_s: s.min_dt_s.unwrap_or(d.min_dt_s),
-            max_density_error: s.max_density_error.unwrap_or(d.max_density_error),
-            wall_projection: s.wall_projection.unwrap_or(d.wall_projection),
-        })
-    }
-
-    /// `[solver]` with every key that applies to its integrator filled in.
-    fn resolved_solver(&self, domain: &Domain) -> Result<SolverSpec, (String, String)> {
-        let mut s = self.solver.clone();
-        let d = SolverParams::default();
-        let visc = ViscosityParams::default();
-        s.cfl.get_or_insert(d.cfl);
-        s.max_dt_s.get_or_insert(d.max_dt_s);
-        s.min_dt_s.get_or_insert(d.min_dt_s);
-        s.max_density_error.get_or_insert(d.max_density_error);
-        s.wall_projection.get_or_insert(d.wall_projection);
-        s.viscosity_tolerance.get_or_insert(visc.tolerance);
-        s.viscosity_max_iterations
-            .get_or_insert(visc.max_iterations);
-        s.viscosity_boundary_factor
-            .get_or_insert(visc.boundary_factor);
-        // the operator's keys are written only where it is not the default, so the resolved
-        // scenes (and manifests) of Laplacian runs stay as they were
-        if s.viscosity_operator == Some(ViscosityOperatorKind::StressDivergence) {
-            s.viscosity_stabilisation
-                .get_or_insert(crate::sph::viscosity::stress_divergence::DEFAULT_STABILISATION);
-        }
-        match s.integrator {
-            IntegratorKind::Dfsph => {
-                let p = DfsphParams::default();
-                s.density_tolerance.get_or_insert(p.density_tolerance);
-                s.divergence_tolerance.get_or_insert(p.divergence_tolerance);
-                s.divergence_solver.get_or_insert(p.divergence_solver);
-                s.min_iterations.get_or_insert(p.min_iterations);
-                s.max_iterations.get_or_insert(p.max_iterations);
-            }
-            IntegratorKind::Wcsph => {
-                if s.sound_speed_m_s.is_none() {
-                    s.sound_speed_m_s = Some(self.default_sound_speed(domain)?);
-                }
-                s.delta.get_or_insert(DEFAULT_DELTA);
-                s.cfl_acoustic.get_or_insert(DEFAULT_CFL_ACOUSTIC);
-            }
-        }
-        Ok(s)
-    }
-
-    /// c0 = 10 max(sqrt(2 |g| H), |v0|): ten times the speed of a free fall over the domain's
-    /// extent H along gravity, or of the initial velocity v0 if larger (so the Mach number stays
-    /// below about 0.1 and density errors near 1 %).
-    fn default_sound_speed(&self, domain: &Domain) -> Result<Real, (String, String)> {
-        let g = v3(&self.gravity_m_s2);
-        let len = domain.length();
-        let down = g.normalized();
-        let extent: Real = (0..3).map(|a| down[a].abs() * len[a]).sum();
-        let fall = (2.0 * g.norm() * extent).sqrt();
-        let v0 = self
-            .fluid
-            .initial_velocity_m_s
-            .as_ref()
-            .map_or(0.0, |v| v3(v).norm());
-        let c0 = SOUND_SPEED_OVER_FLOW_SPEED * fall.max(v0);
-        if c0 > 0.0 && c0.is_finite() {
-            Ok(c0)
-        } else {
-            Err((
-                "solver.sound_speed_m_s".into(),
-                "solver.sound_speed_m_s cannot be derived without gravity or an initial velocity: \
-                 set it (about 10 times the largest expected speed, m/s)"
-                    .into(),
-            ))
-        }
-    }
-
-    fn stop_conditions(&self) -> StopConditions {
-        let s = self.resolved_stop();
-        StopConditions {
-            when_fluid_gone: s.when_fluid_gone.unwrap_or(false),
-            kinetic_energy_below_j: s.kinetic_energy_below_j,
-            fluid_fraction_below: s.fluid_fraction_below,
-            min_time_s: s.min_time_s,
-        }
-    }
-
-    fn resolved_stop(&self) -> StopSpec {
-        let mut s = self.stop.clone().unwrap_or_default();
-        s.when_fluid_gone.get_or_insert(!self.outlets.is_empty());
-        s
     }
 
     /// The scene with every default made explicit: boundary layers, solid names, the domain's

@@ -40,6 +40,7 @@ pub mod geometry;
 pub mod penetration;
 mod primitives;
 pub mod schema;
+mod solver;
 pub mod validate;
 
 pub use construct::Material;
