@@ -128,106 +128,21 @@ pub fn build(p: &Profile, out: &Path, cache: &Path, quiet: bool) -> anyhow::Resu
     let mut stages = Vec::new();
     let mut vfunnel = Vec::new();
     for mix in ["series1", "series2"] {
-        let data_path = PathBuf::from(format!("data/{mix}.csv"));
         let got = timed(
             &mut stages,
             &format!("fit {mix} (dx = {} m)", p.vfunnel_dx_m),
-            || {
-                let data = Series::load(&data_path)?;
-                let m = book.get(mix)?;
-                let (ta, tb) = (m.mix.restraint.a_pa, m.mix.restraint.b_pa);
-                let mut job = FitJob::new(data.clone(), m, cache.to_path_buf());
-                job.dx_m = p.vfunnel_dx_m;
-                job.max_iters = p.fit_max_iters;
-                let quiet_line = quiet;
-                let (rep, curves) = calibrate::fit(&job, move |pr: &calibrate::Progress| {
-                    if !quiet_line {
-                        eprintln!(
-                            "  fit {mix}: iteration {} evaluations {} best cost {:.4} kg",
-                            pr.iteration, pr.evaluations, pr.best_cost_kg
-                        );
-                    }
-                })?;
-                let u = rep.uncertainty.as_ref();
-                let fit = FitSummary {
-                    a_pa: rep.a_pa,
-                    b_pa: rep.b_pa,
-                    se_a_pa: u.and_then(|u| u.standard_error_a_pa),
-                    se_b_pa: u.and_then(|u| u.standard_error_b_pa),
-                    correlation: u.and_then(|u| u.correlation),
-                    identifiability: u.map_or_else(
-                        || rep.uncertainty_error.clone().unwrap_or_default(),
-                        |u| u.verdict.clone(),
-                    ),
-                    cost_kg: rep.cost_kg,
-                    evaluations: rep.evaluations as usize,
-                    table_a_pa: ta,
-                    table_b_pa: tb,
-                };
-                let status = format!(
-                    "{} simulations run, {} from the cache",
-                    rep.simulations_run, rep.simulations_cached
-                );
-                let series = VfunnelSeries {
-                    mix: mix.into(),
-                    data: TimeCurve {
-                        time_s: data.time_s.clone(),
-                        value: data.mass_kg.clone(),
-                    },
-                    data_source: data
-                        .header
-                        .get("source")
-                        .cloned()
-                        .unwrap_or_else(|| data_path.display().to_string()),
-                    b: TimeCurve {
-                        time_s: curves.fitted.time_s.clone(),
-                        value: curves.fitted.outflow_mass_kg.clone(),
-                    },
-                    nb: TimeCurve {
-                        time_s: curves.no_restraint.time_s.clone(),
-                        value: curves.no_restraint.outflow_mass_kg.clone(),
-                    },
-                    fill_mass_kg: curves.fitted.fill_mass_kg,
-                    outflow_time_b_s: curves.fitted.outflow_time_s,
-                    outflow_time_nb_s: curves.no_restraint.outflow_time_s,
-                    fit: Some(fit),
-                };
-                Ok((series, status))
-            },
+            || fit_stage(p, &book, mix, cache, quiet),
         );
         if let Some(s) = got {
             vfunnel.push(s);
         }
     }
     // L-box: series 1 and 2, 2 and 3 columns
-    let series_study = StudyFile {
-        name: Some("report-series".into()),
-        description: "calib report: series 1 and 2, L-box with 2 and 3 columns".into(),
-        base: BaseSpec::new(
-            "lbox",
-            "series2",
-            p.lbox_dx_m,
-            p.lbox_end_s,
-            RestraintMode::Both,
-        ),
-        outputs: OutputsSpec {
-            delta_n_at_s: vec![0.5, 1.0, 2.0],
-            front_at_s: vec![0.5, 0.6],
-            ..OutputsSpec::default()
-        },
-        groups: vec![GroupSpec {
-            combine: Combine::Grid,
-            axis: vec![
-                AxisSpec::values("mix", vec!["series1".into(), "series2".into()]),
-                AxisSpec::values("columns", vec![2.into(), 3.into()]),
-            ],
-        }],
-    };
     let mut lbox = Vec::new();
     if let Some(recs) = timed(
         &mut stages,
         &format!("L-box series x columns (dx = {} m)", p.lbox_dx_m),
-        || run_study(series_study, &out.join("studies").join("series"), quiet),
+        || run_study(series_study(p), &out.join("studies").join("series"), quiet),
     ) {
         for r in recs {
             let (Some(b), Some(nb)) = (&r.b, &r.nb) else {
@@ -249,37 +164,12 @@ pub fn build(p: &Profile, out: &Path, cache: &Path, quiet: bool) -> anyhow::Resu
             });
         }
     }
-    // theta_f x phi
-    let floats = |v: &[f64]| v.iter().map(|&x| toml::Value::Float(x)).collect();
-    let mut base = BaseSpec::new(
-        "lbox",
-        "series2",
-        p.lbox_dx_m,
-        p.lbox_end_s,
-        RestraintMode::Both,
-    );
-    base.set.insert("columns".into(), 2.into());
-    let heat_study = StudyFile {
-        name: Some("report-theta-phi".into()),
-        description: "calib report: theta_f x phi, series 2, 2 columns".into(),
-        base,
-        outputs: OutputsSpec {
-            delta_n_at_s: vec![1.0, 2.0],
-            ..OutputsSpec::default()
-        },
-        groups: vec![GroupSpec {
-            combine: Combine::Grid,
-            axis: vec![
-                AxisSpec::values("theta_f", floats(&p.heat_theta_f)),
-                AxisSpec::values("phi", floats(&p.heat_phi)),
-            ],
-        }],
-    };
     let heat_map = timed(
         &mut stages,
         &format!("L-box theta_f x phi (dx = {} m)", p.lbox_dx_m),
         || {
-            let (recs, _) = run_study(heat_study, &out.join("studies").join("theta_phi"), quiet)?;
+            let (recs, _) =
+                run_study(heat_study(p), &out.join("studies").join("theta_phi"), quiet)?;
             let (nt, np) = (p.heat_theta_f.len(), p.heat_phi.len());
             let mut grid = vec![vec![None; np]; nt];
             // grid order: theta_f slowest
@@ -353,6 +243,134 @@ pub fn build(p: &Profile, out: &Path, cache: &Path, quiet: bool) -> anyhow::Resu
     })
 }
 
+/// The fit stage of one series: `data/MIX.csv` fitted at the profile's resolution, the fitted
+/// and no-restraint curves, and the stage's status line.
+fn fit_stage(
+    p: &Profile,
+    book: &MixBook,
+    mix: &'static str,
+    cache: &Path,
+    quiet: bool,
+) -> anyhow::Result<(VfunnelSeries, String)> {
+    let data_path = PathBuf::from(format!("data/{mix}.csv"));
+    let data = Series::load(&data_path)?;
+    let m = book.get(mix)?;
+    let (ta, tb) = (m.mix.restraint.a_pa, m.mix.restraint.b_pa);
+    let mut job = FitJob::new(data.clone(), m, cache.to_path_buf());
+    job.dx_m = p.vfunnel_dx_m;
+    job.max_iters = p.fit_max_iters;
+    let quiet_line = quiet;
+    let (rep, curves) = calibrate::fit(&job, move |pr: &calibrate::Progress| {
+        if !quiet_line {
+            eprintln!(
+                "  fit {mix}: iteration {} evaluations {} best cost {:.4} kg",
+                pr.iteration, pr.evaluations, pr.best_cost_kg
+            );
+        }
+    })?;
+    let u = rep.uncertainty.as_ref();
+    let fit = FitSummary {
+        a_pa: rep.a_pa,
+        b_pa: rep.b_pa,
+        se_a_pa: u.and_then(|u| u.standard_error_a_pa),
+        se_b_pa: u.and_then(|u| u.standard_error_b_pa),
+        correlation: u.and_then(|u| u.correlation),
+        identifiability: u.map_or_else(
+            || rep.uncertainty_error.clone().unwrap_or_default(),
+            |u| u.verdict.clone(),
+        ),
+        cost_kg: rep.cost_kg,
+        evaluations: rep.evaluations as usize,
+        table_a_pa: ta,
+        table_b_pa: tb,
+    };
+    let status = format!(
+        "{} simulations run, {} from the cache",
+        rep.simulations_run, rep.simulations_cached
+    );
+    let series = VfunnelSeries {
+        mix: mix.into(),
+        data: TimeCurve {
+            time_s: data.time_s.clone(),
+            value: data.mass_kg.clone(),
+        },
+        data_source: data
+            .header
+            .get("source")
+            .cloned()
+            .unwrap_or_else(|| data_path.display().to_string()),
+        b: TimeCurve {
+            time_s: curves.fitted.time_s.clone(),
+            value: curves.fitted.outflow_mass_kg.clone(),
+        },
+        nb: TimeCurve {
+            time_s: curves.no_restraint.time_s.clone(),
+            value: curves.no_restraint.outflow_mass_kg.clone(),
+        },
+        fill_mass_kg: curves.fitted.fill_mass_kg,
+        outflow_time_b_s: curves.fitted.outflow_time_s,
+        outflow_time_nb_s: curves.no_restraint.outflow_time_s,
+        fit: Some(fit),
+    };
+    Ok((series, status))
+}
+
+/// The L-box study of the report: series 1 and 2 with 2 and 3 columns, b and nb.
+fn series_study(p: &Profile) -> StudyFile {
+    StudyFile {
+        name: Some("report-series".into()),
+        description: "calib report: series 1 and 2, L-box with 2 and 3 columns".into(),
+        base: BaseSpec::new(
+            "lbox",
+            "series2",
+            p.lbox_dx_m,
+            p.lbox_end_s,
+            RestraintMode::Both,
+        ),
+        outputs: OutputsSpec {
+            delta_n_at_s: vec![0.5, 1.0, 2.0],
+            front_at_s: vec![0.5, 0.6],
+            ..OutputsSpec::default()
+        },
+        groups: vec![GroupSpec {
+            combine: Combine::Grid,
+            axis: vec![
+                AxisSpec::values("mix", vec!["series1".into(), "series2".into()]),
+                AxisSpec::values("columns", vec![2.into(), 3.into()]),
+            ],
+        }],
+    }
+}
+
+/// The report's theta_f x phi grid: series 2, 2 columns, b and nb.
+fn heat_study(p: &Profile) -> StudyFile {
+    let floats = |v: &[f64]| v.iter().map(|&x| toml::Value::Float(x)).collect();
+    let mut base = BaseSpec::new(
+        "lbox",
+        "series2",
+        p.lbox_dx_m,
+        p.lbox_end_s,
+        RestraintMode::Both,
+    );
+    base.set.insert("columns".into(), 2.into());
+    StudyFile {
+        name: Some("report-theta-phi".into()),
+        description: "calib report: theta_f x phi, series 2, 2 columns".into(),
+        base,
+        outputs: OutputsSpec {
+            delta_n_at_s: vec![1.0, 2.0],
+            ..OutputsSpec::default()
+        },
+        groups: vec![GroupSpec {
+            combine: Combine::Grid,
+            axis: vec![
+                AxisSpec::values("theta_f", floats(&p.heat_theta_f)),
+                AxisSpec::values("phi", floats(&p.heat_phi)),
+            ],
+        }],
+    }
+}
+
 /// Runs (or resumes) a study built in code into `dir`; returns its case records in expansion
 /// order (missing ones left out).
 fn run_study(
@@ -383,4 +401,47 @@ fn run_study(
             rep.cases, rep.computed, rep.skipped, rep.failed
         ),
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The studies used to be written as TOML text: their values expand to the same cases (so
+    /// the same case keys, and the report's caches stay valid).
+    #[test]
+    fn report_studies_expand_as_their_former_text() {
+        for p in [Profile::quick(), Profile::nightly()] {
+            let fmt = |v: &[f64]| {
+                v.iter()
+                    .map(|x| x.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let series = format!(
+                "name = \"report-series\"\n[base]\ntest = \"lbox\"\nmix = \"series2\"\n\
+                 dx_m = {}\nend_time_s = {}\nrestraint = \"both\"\n[outputs]\n\
+                 delta_n_at_s = [0.5, 1.0, 2.0]\nfront_at_s = [0.5, 0.6]\n[[group]]\naxis = [\n\
+                 {{ param = \"mix\", values = [\"series1\", \"series2\"] }},\n\
+                 {{ param = \"columns\", values = [2, 3] }},\n]\n",
+                p.lbox_dx_m, p.lbox_end_s
+            );
+            let heat = format!(
+                "name = \"report-theta-phi\"\n[base]\ntest = \"lbox\"\nmix = \"series2\"\n\
+                 dx_m = {}\nend_time_s = {}\nrestraint = \"both\"\nset = {{ columns = 2 }}\n\
+                 [outputs]\ndelta_n_at_s = [1.0, 2.0]\n[[group]]\ncombine = \"grid\"\naxis = [\n\
+                 {{ param = \"theta_f\", values = [{}] }},\n{{ param = \"phi\", values = [{}] }},\n]\n",
+                p.lbox_dx_m,
+                p.lbox_end_s,
+                fmt(&p.heat_theta_f),
+                fmt(&p.heat_phi)
+            );
+            for (text, value) in [(series, series_study(&p)), (heat, heat_study(&p))] {
+                let old = Study::parse(&text, "calib report", "report", Path::new(".")).unwrap();
+                let new = Study::from_value(value, "calib report", Path::new(".")).unwrap();
+                assert_eq!(old.cases, new.cases, "{}", p.name);
+                assert_eq!((old.name, old.outputs), (new.name, new.outputs));
+            }
+        }
+    }
 }
