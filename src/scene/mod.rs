@@ -34,14 +34,19 @@
 //! outside). The distances the rheology sees come from [`Geometry`], exact per primitive.
 
 pub mod build;
+pub mod construct;
 pub mod error;
 pub mod geometry;
 pub mod penetration;
+mod primitives;
 pub mod schema;
+mod solver;
+pub mod validate;
 
+pub use construct::Material;
 pub use error::SceneError;
 pub use geometry::{Domain, Geometry, Shape, Solid};
-pub use schema::SceneSpec;
+pub use schema::{SceneSpec, SettlingSpec};
 
 use crate::sph::Real;
 use std::path::Path;

@@ -29,12 +29,20 @@
 //! parameter). Derived geometry follows: setting only `columns` gives equal gaps, setting only
 //! `gap_m` puts as many columns as fit, centred ([`crate::concrete::BarsSpec`]).
 
-use crate::concrete::{ConcreteCase, Material, MixBook, TestSpec};
-use crate::sph::Real;
+pub mod file;
+
+mod expand;
+use expand::*;
+
+pub use file::{
+    AxisSpec, BaseSpec, Combine, GroupSpec, OutputsSpec, RangeSpec, RestraintMode, StudyError,
+    StudyFile,
+};
+
+use crate::concrete::{ConcreteCase, MixBook, TestSpec};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Short parameter names and the paths they stand for.
 pub const ALIASES: &[(&str, &str)] = &[
@@ -48,161 +56,6 @@ pub const ALIASES: &[(&str, &str)] = &[
 
 const COLUMNS: &str = "test.bars.columns";
 const GAP: &str = "test.bars.gap_m";
-
-/// A study file that cannot be used: the file, the key and what was expected.
-#[derive(Debug, thiserror::Error)]
-pub enum StudyError {
-    #[error("{file}: cannot read the study file: {source}")]
-    Read {
-        file: String,
-        source: std::io::Error,
-    },
-    /// TOML syntax, an unknown key or a wrong type (the toml crate names the key and line).
-    #[error("{file}: {message}")]
-    Parse { file: String, message: String },
-    #[error("{file}: {key}: {message}")]
-    Invalid {
-        file: String,
-        key: String,
-        message: String,
-    },
-}
-
-/// Which runs a case has: the paper's b (restraint on) and nb (off).
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum RestraintMode {
-    /// b and nb, and Delta N = N_pass,nb - N_pass,b.
-    #[default]
-    Both,
-    On,
-    Off,
-}
-
-impl RestraintMode {
-    /// The restraint flags of the runs, in run order (b first).
-    pub fn runs(self) -> &'static [bool] {
-        match self {
-            RestraintMode::Both => &[true, false],
-            RestraintMode::On => &[true],
-            RestraintMode::Off => &[false],
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum Combine {
-    /// Every combination, the first axis varying slowest.
-    #[default]
-    Grid,
-    /// The k-th values of every axis together (axes of equal length).
-    Zip,
-}
-
-/// `[base]`: the case every axis varies.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BaseSpec {
-    /// `lbox`, `vfunnel` (JSCE funnel) or `efnarc`: the preset geometry.
-    pub test: String,
-    /// A geometry file instead of the preset, relative to the study file.
-    pub geometry: Option<PathBuf>,
-    /// Mix name (default series2).
-    #[serde(default = "default_mix")]
-    pub mix: String,
-    /// A mixes file instead of the shipped data/mixes.toml, relative to the study file.
-    pub mixes: Option<PathBuf>,
-    /// Particle spacing, m.
-    pub dx_m: Real,
-    /// Simulated time after the gate opens, s (default: the geometry's).
-    pub end_time_s: Option<Real>,
-    #[serde(default)]
-    pub restraint: RestraintMode,
-    pub material: Option<Material>,
-    /// Wall slip on (default) or no-slip walls.
-    pub wall_slip: Option<bool>,
-    /// Any further parameter of the case by path (or alias).
-    #[serde(default)]
-    pub set: BTreeMap<String, toml::Value>,
-}
-
-fn default_mix() -> String {
-    "series2".into()
-}
-fn yes() -> bool {
-    true
-}
-
-/// `[outputs]`: what the summary tabulates besides max Delta N, its time and final Delta N.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct OutputsSpec {
-    /// Times (s after the gate opens) at which Delta N gets a column.
-    #[serde(default)]
-    pub delta_n_at_s: Vec<Real>,
-    /// Times at which the L-box flow front (b and nb) gets a column.
-    #[serde(default)]
-    pub front_at_s: Vec<Real>,
-    /// Final N_pass of b and nb.
-    #[serde(default = "yes")]
-    pub final_n_pass: bool,
-    /// V-funnel outflow time of b and nb.
-    #[serde(default = "yes")]
-    pub outflow_time: bool,
-}
-
-impl Default for OutputsSpec {
-    fn default() -> Self {
-        OutputsSpec {
-            delta_n_at_s: vec![],
-            front_at_s: vec![],
-            final_n_pass: true,
-            outflow_time: true,
-        }
-    }
-}
-
-/// A range of values: `start` to `stop` inclusive, by `count` values or by `step`.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RangeSpec {
-    pub start: toml::Value,
-    pub stop: toml::Value,
-    pub count: Option<i64>,
-    pub step: Option<toml::Value>,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AxisSpec {
-    pub param: String,
-    pub values: Option<Vec<toml::Value>>,
-    pub range: Option<RangeSpec>,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GroupSpec {
-    #[serde(default)]
-    pub combine: Combine,
-    pub axis: Vec<AxisSpec>,
-}
-
-/// The study file as written.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StudyFile {
-    pub name: Option<String>,
-    /// What the study reproduces or explores (free text).
-    #[serde(default)]
-    pub description: String,
-    pub base: BaseSpec,
-    #[serde(default)]
-    pub outputs: OutputsSpec,
-    #[serde(default, rename = "group")]
-    pub groups: Vec<GroupSpec>,
-}
 
 /// One parameter value of a case, as the tables print it.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -307,6 +160,29 @@ impl Study {
             file: file.to_string(),
             message: e.to_string().trim_end().to_string(),
         })?;
+        let blake3 = blake3::hash(text.as_bytes()).to_hex().to_string();
+        Study::expand(sf, file, stem, dir, blake3)
+    }
+
+    /// Expands a study built in code; `file` names it in messages and `study.json`, whose
+    /// `file_blake3` is that of the value written as TOML.
+    pub fn from_value(sf: StudyFile, file: &str, dir: &Path) -> Result<Study, StudyError> {
+        let text = toml::to_string(&sf).map_err(|e| StudyError::Parse {
+            file: file.to_string(),
+            message: e.to_string(),
+        })?;
+        let blake3 = blake3::hash(text.as_bytes()).to_hex().to_string();
+        Study::expand(sf, file, "study", dir, blake3)
+    }
+
+    /// Validates and expands a study file's value; `blake3` is its text's.
+    fn expand(
+        sf: StudyFile,
+        file: &str,
+        stem: &str,
+        dir: &Path,
+        blake3: String,
+    ) -> Result<Study, StudyError> {
         let bad = |key: &str, message: String| StudyError::Invalid {
             file: file.to_string(),
             key: key.to_string(),
@@ -501,7 +377,7 @@ impl Study {
             name,
             description: sf.description,
             file: file.to_string(),
-            file_blake3: blake3::hash(text.as_bytes()).to_hex().to_string(),
+            file_blake3: blake3,
             restraint: sf.base.restraint,
             outputs: sf.outputs,
             test: base.test.kind().to_string(),
@@ -521,247 +397,6 @@ impl Study {
 }
 
 /// The base case of `[base]`.
-fn base_case(
-    b: &BaseSpec,
-    dir: &Path,
-    bad: &dyn Fn(&str, String) -> StudyError,
-) -> Result<ConcreteCase, StudyError> {
-    let kind = match b.test.as_str() {
-        "lbox" => "lbox",
-        "vfunnel" | "jsce" | "efnarc" => "vfunnel",
-        t => {
-            return Err(bad(
-                "base.test",
-                format!("= {t:?}: expected \"lbox\", \"vfunnel\" or \"efnarc\""),
-            ))
-        }
-    };
-    let test = match &b.geometry {
-        Some(p) => {
-            let path = dir.join(p);
-            let text = std::fs::read_to_string(&path).map_err(|e| {
-                bad(
-                    "base.geometry",
-                    format!("cannot read {}: {e}", path.display()),
-                )
-            })?;
-            let t = TestSpec::parse(&text)
-                .map_err(|e| bad("base.geometry", format!("{}: {e}", path.display())))?;
-            if t.kind() != kind {
-                return Err(bad(
-                    "base.geometry",
-                    format!(
-                        "{} is a {} geometry, but base.test = {:?}",
-                        path.display(),
-                        t.kind(),
-                        b.test
-                    ),
-                ));
-            }
-            t
-        }
-        None => TestSpec::preset(&b.test).expect("known preset"),
-    };
-    let book = match &b.mixes {
-        Some(p) => MixBook::load(&dir.join(p)).map_err(|e| bad("base.mixes", e.to_string()))?,
-        None => MixBook::shipped(),
-    };
-    let mix = book
-        .get(&b.mix)
-        .map_err(|e| bad("base.mix", e.to_string()))?;
-    let mut case = ConcreteCase::new(test, mix, b.restraint != RestraintMode::Off, b.dx_m);
-    if let Some(t) = b.end_time_s {
-        match &mut case.test {
-            TestSpec::Lbox(l) => l.end_time_s = t,
-            TestSpec::Vfunnel(v) => v.end_time_s = t,
-        }
-    }
-    if let Some(m) = b.material {
-        case.material = m;
-    }
-    if let Some(w) = b.wall_slip {
-        case.wall_slip = w;
-    }
-    case.scene().map_err(|e| bad("base", e.to_string()))?;
-    Ok(case)
-}
-
-/// The case path of a parameter name (an alias or a path into the case).
-fn resolve_param(name: &str) -> Result<String, String> {
-    let path = ALIASES
-        .iter()
-        .find(|(a, _)| *a == name)
-        .map(|(_, p)| p.to_string())
-        .unwrap_or_else(|| name.to_string());
-    if path.is_empty() || path.split('.').any(|s| s.is_empty()) {
-        return Err(format!(
-            "{name:?}: expected a parameter path such as mix.vgm.viscosity_pa_s"
-        ));
-    }
-    if path == "test" || path == "test.test" {
-        return Err("the test is fixed by base.test: expected a parameter of the test, e.g. test.bars.gap_m".into());
-    }
-    if path == "restraint" {
-        return Err(
-            "the runs are fixed by base.restraint (both, on or off): expected another parameter"
-                .into(),
-        );
-    }
-    if path.starts_with("mix.") && path.ends_with(".name") || path == "mix.name" {
-        return Err("expected `mix` with a mix name to change the mix".into());
-    }
-    Ok(path)
-}
-
-fn to_json(v: &toml::Value) -> Value {
-    serde_json::to_value(v).unwrap_or(Value::Null)
-}
-
-/// Applies `(key, path, value)` settings to a case's JSON and returns the case. `mix` goes
-/// first; setting only one of the bar columns and gap clears the other (derived geometry).
-fn apply(
-    json: &mut Value,
-    set: &[(String, String, Value)],
-    book: &MixBook,
-    bad: &dyn Fn(&str, String) -> StudyError,
-) -> Result<ConcreteCase, StudyError> {
-    let mut order: Vec<&(String, String, Value)> = set.iter().filter(|s| s.1 == "mix").collect();
-    order.extend(set.iter().filter(|s| s.1 != "mix"));
-    for (key, path, value) in &order {
-        if path == "mix" {
-            let name = value
-                .as_str()
-                .ok_or_else(|| bad(key, format!("= {value}: expected a mix name (a string)")))?;
-            let mix = book.get(name).map_err(|e| bad(key, e.to_string()))?;
-            json["mix"] = serde_json::to_value(mix).expect("mixes serialise");
-            continue;
-        }
-        set_path(json, path, value.clone()).map_err(|m| bad(key, m))?;
-    }
-    let has = |p: &str| set.iter().any(|s| s.1 == p);
-    if has(COLUMNS) && !has(GAP) {
-        set_path(json, GAP, Value::Null).ok();
-    }
-    if has(GAP) && !has(COLUMNS) {
-        set_path(json, COLUMNS, Value::Null).ok();
-    }
-    let case: ConcreteCase = serde_json::from_value(json.clone()).map_err(|e| {
-        let key = order.last().map(|s| s.0.clone()).unwrap_or_default();
-        bad(&key, format!("{e}"))
-    })?;
-    // a key the case does not have is dropped by serde where a struct is not strict: catch it
-    let back = serde_json::to_value(&case).expect("cases serialise");
-    for (key, path, value) in &order {
-        if path != "mix" && !value.is_null() && get_path(&back, path).is_none() {
-            return Err(bad(key, format!("no parameter `{path}` in the case")));
-        }
-    }
-    Ok(case)
-}
-
-fn get_path<'a>(v: &'a Value, path: &str) -> Option<&'a Value> {
-    path.split('.').try_fold(v, |v, p| v.get(p))
-}
-
-fn set_path(root: &mut Value, path: &str, value: Value) -> Result<(), String> {
-    let parts: Vec<&str> = path.split('.').collect();
-    let mut cur = root;
-    for (i, p) in parts.iter().enumerate() {
-        let here = parts[..i].join(".");
-        let obj = cur
-            .as_object_mut()
-            .ok_or_else(|| format!("`{here}` is a value, not a table: no parameter `{path}`"))?;
-        if i + 1 == parts.len() {
-            obj.insert(p.to_string(), value);
-            return Ok(());
-        }
-        if !obj.contains_key(*p) {
-            let keys: Vec<&String> = obj.keys().collect();
-            return Err(format!(
-                "no parameter `{}`: expected one of {} under `{}`",
-                parts[..=i].join("."),
-                keys.iter()
-                    .map(|k| format!("`{k}`"))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                if here.is_empty() { "the case" } else { &here }
-            ));
-        }
-        cur = obj.get_mut(*p).expect("checked");
-    }
-    Ok(())
-}
-
-/// Rounds a generated value to 12 significant digits, so 0.03 + 0.01 k prints as 0.04.
-fn tidy(v: f64) -> f64 {
-    format!("{v:.11e}").parse().unwrap_or(v)
-}
-
-fn range_values(r: &RangeSpec) -> Result<Vec<Value>, String> {
-    let num = |v: &toml::Value, k: &str| -> Result<f64, String> {
-        match v {
-            toml::Value::Integer(i) => Ok(*i as f64),
-            toml::Value::Float(f) if f.is_finite() => Ok(*f),
-            v => Err(format!("{k} = {v}: expected a finite number")),
-        }
-    };
-    let (a, b) = (num(&r.start, "start")?, num(&r.stop, "stop")?);
-    let ints = matches!(r.start, toml::Value::Integer(_))
-        && matches!(r.stop, toml::Value::Integer(_))
-        && r.step
-            .as_ref()
-            .is_none_or(|s| matches!(s, toml::Value::Integer(_)));
-    let vals: Vec<f64> = match (r.count, &r.step) {
-        (Some(n), None) => {
-            if n < 1 {
-                return Err(format!(
-                    "count = {n}: the range is empty, expected count >= 1"
-                ));
-            }
-            if n == 1 {
-                if a != b {
-                    return Err(format!(
-                        "count = 1 with start = {a} != stop = {b}: expected count >= 2 (or start = stop)"
-                    ));
-                }
-                vec![a]
-            } else {
-                (0..n)
-                    .map(|k| tidy(a + (b - a) * k as f64 / (n - 1) as f64))
-                    .collect()
-            }
-        }
-        (None, Some(s)) => {
-            let s = num(s, "step")?;
-            if s == 0.0 {
-                return Err("step = 0: expected a step != 0".into());
-            }
-            let m = (b - a) / s;
-            if m < -1e-9 {
-                return Err(format!(
-                    "start = {a}, stop = {b}, step = {s}: the range is empty (the step goes away from stop)"
-                ));
-            }
-            let n = (m + 1e-9).floor() as usize + 1;
-            if n > 100_000 {
-                return Err(format!("{n} values: expected at most 100000"));
-            }
-            (0..n).map(|k| tidy(a + s * k as f64)).collect()
-        }
-        _ => return Err("expected exactly one of `count` or `step`".into()),
-    };
-    Ok(vals
-        .into_iter()
-        .map(|v| {
-            if ints && v.fract() == 0.0 {
-                Value::from(v as i64)
-            } else {
-                Value::from(v)
-            }
-        })
-        .collect())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
