@@ -37,8 +37,11 @@ fn recovery_data(dir: &std::path::Path) -> std::path::PathBuf {
 // 0.0047 kg); the test judges the combination reported (the strain-limit one, which the traced
 // valley does not reject) against its standard error.
 // `cargo run --release --example recovery_coverage` runs this and eleven more (truth, start).
+// Passes again with the V-funnel's settling phase (rheology/settling.rs), measured on ca50f3c:
+// combination -0.482 a + 0.876 b = 87 +- 22 Pa against the true 65 (1 SE), cost 0.0000 kg, 50
+// simulations, jitter 0.080 kg, 171 s idle. It had been ignored at 301 +- 40 Pa against 65.7
+// (5.9 SE) while the funnel jammed and restarted.
 #[test]
-#[ignore = "fails since the resolution issue's physics (one-sided strain rate at slip walls, fill by volume): the combination -0.482 a + 0.876 b = 301 +- 40 Pa against the true 65.7 (5.9 SE), cost 0.0092 kg, 71 simulations; the simulation's jitter rose from 0.011 to 0.085 kg (the funnel jams and restarts), which the valley trace does not survive. Issue 14's fit is to replace this"]
 fn recovers_known_a_b_and_a_second_fit_runs_no_simulation() {
     let dir = tempfile::tempdir().unwrap();
     let data = Series::load(&recovery_data(dir.path())).unwrap();
