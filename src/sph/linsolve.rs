@@ -64,10 +64,16 @@ pub trait LinearSystem<T: Unknown>: Sync {
     }
     /// (P^-1 r)_i for the residual r_i of particle i (the preconditioner).
     fn precondition(&self, i: usize, r: T) -> T;
-    /// Particle i's term of the convergence measure (see [`LinearSystem::measure`]).
-    fn measure_term(&self, i: usize, r: T) -> Real;
-    /// The convergence measure from the chunk-ordered sum of the terms.
-    fn measure_finish(&self, sum: Real) -> Real;
+    /// Particle i's term of the convergence measure (see [`LinearSystem::measure`]); default
+    /// r_i . r_i, of the 2-norm.
+    fn measure_term(&self, _i: usize, r: T) -> Real {
+        r.dot(r)
+    }
+    /// The convergence measure from the chunk-ordered sum of the terms; default the 2-norm
+    /// (a caller that wants it relative divides by |b|_2).
+    fn measure_finish(&self, sum: Real) -> Real {
+        sum.sqrt()
+    }
     /// The convergence measure of a residual r (a relative norm, or a mean error):
     /// `measure_finish(sum_i measure_term(i, r_i))`.
     fn measure(&self, r: &[T]) -> Real {

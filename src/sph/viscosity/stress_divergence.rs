@@ -417,11 +417,5 @@ impl LinearSystem<Vec3> for Operator<'_> {
     fn precondition(&self, i: usize, r: Vec3) -> Vec3 {
         self.precond[i].mul_vec(r)
     }
-    /// |r|_2 (the caller divides by |b|_2).
-    fn measure_term(&self, _: usize, r: Vec3) -> Real {
-        r.dot(r)
-    }
-    fn measure_finish(&self, sum: Real) -> Real {
-        sum.sqrt()
-    }
+    // the convergence measure: the trait's default, |r|_2 (the caller divides by |b|_2)
 }
