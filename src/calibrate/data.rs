@@ -71,6 +71,22 @@ impl Series {
         }
     }
 
+    /// The particle spacing the file says it was made at (`# dx_m: DX`, written by
+    /// `calib fit --generate`), if any; an unreadable value is an error naming the line.
+    pub fn dx_m(&self) -> Result<Option<Real>, DataError> {
+        let Some(v) = self.header.get("dx_m") else {
+            return Ok(None);
+        };
+        match v.parse::<Real>() {
+            Ok(d) if d.is_finite() && d > 0.0 => Ok(Some(d)),
+            _ => Err(DataError {
+                file: self.path.clone(),
+                line: self.header_line.get("dx_m").copied().unwrap_or(0),
+                message: format!("# dx_m: {v}: expected a particle spacing > 0 in m"),
+            }),
+        }
+    }
+
     /// Checks the curve against the fill mass of the funnel it is fitted with: a mass more
     /// than [`FILL_EXCESS_FRACTION`] above it is an error naming the line.
     pub fn check_fill(&self, fill_kg: Real) -> Result<(), DataError> {

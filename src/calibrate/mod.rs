@@ -12,12 +12,14 @@
 
 pub mod cache;
 pub mod data;
+pub mod multilevel;
 pub mod objective;
 pub mod output;
 pub mod uncertainty;
 
 pub use cache::SimCache;
 pub use data::{DataError, Series};
+pub use multilevel::{MultilevelReport, MultilevelSpec};
 pub use objective::{Bounds, Fidelity, Objective};
 pub use uncertainty::{Identifiability, Uncertainty};
 
@@ -56,6 +58,9 @@ pub enum FitError {
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
+    /// d_sigma on coarse simulations, then space-mapped to the fit's spacing
+    /// ([`multilevel`]); the default of `calib fit`.
+    Multilevel,
     #[default]
     NelderMead,
     Pso,
@@ -69,6 +74,10 @@ pub struct FitJob {
     pub fidelity: Fidelity,
     /// Particle spacing, m (the fidelity's unless overridden).
     pub dx_m: Real,
+    /// Why this spacing (e.g. "the data file's `# dx_m`, line 6").
+    pub dx_source: String,
+    /// The multilevel method's settings.
+    pub multilevel: MultilevelSpec,
     /// Simulated time after the opening, s (default: the last data time + 0.2 s).
     pub end_time_s: Option<Real>,
     pub method: Method,
@@ -97,6 +106,8 @@ impl FitJob {
             mix,
             fidelity: Fidelity::default(),
             dx_m: Fidelity::default().dx_m(),
+            dx_source: format!("the {} fidelity", Fidelity::default().name()),
+            multilevel: MultilevelSpec::default(),
             end_time_s: None,
             method: Method::NelderMead,
             bounds: Bounds::default(),
@@ -151,6 +162,10 @@ impl FitJob {
 /// One line of progress.
 #[derive(Clone, Debug)]
 pub struct Progress {
+    /// The level searched (e.g. "coarse 20.0 mm"; the fidelity for one-level methods).
+    pub level: String,
+    /// gamma_f b - gamma_f^2 a at the best point, Pa.
+    pub best_d_sigma_pa: Real,
     pub iteration: u64,
     pub evaluations: u64,
     pub simulations: u64,
@@ -169,6 +184,9 @@ pub struct Provenance {
     pub mix: String,
     pub fidelity: Fidelity,
     pub dx_m: Real,
+    /// Why this spacing.
+    #[serde(default)]
+    pub dx_source: String,
     pub end_time_s: Real,
     pub calib_version: String,
     pub git_commit: String,
@@ -197,6 +215,9 @@ pub struct FitReport {
     /// Why the uncertainty is missing, if it is.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub uncertainty_error: Option<String>,
+    /// The multilevel fit's levels, d_sigma and its error bars (the multilevel method only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multilevel: Option<MultilevelReport>,
     pub provenance: Provenance,
 }
 
@@ -231,6 +252,8 @@ type ProgressSink = Arc<Mutex<dyn FnMut(&Progress) + Send>>;
 
 struct Observer {
     bounds: Bounds,
+    level: String,
+    gamma_f: Real,
     evaluations: Arc<AtomicU64>,
     simulations: Arc<AtomicU64>,
     sink: ProgressSink,
@@ -264,6 +287,8 @@ where
             .map(|p| self.bounds.to_pa(p.unit()))
             .unwrap_or([Real::NAN; 2]);
         let p = Progress {
+            level: self.level.clone(),
+            best_d_sigma_pa: self.gamma_f * best[1] - self.gamma_f * self.gamma_f * best[0],
             iteration: state.get_iter(),
             evaluations: self.evaluations.load(Ordering::Relaxed),
             simulations: self.simulations.load(Ordering::Relaxed),
@@ -298,26 +323,99 @@ pub fn fit(
     job.check_fill()?;
     let obj = Objective::new(&job.data, base.clone(), b, &cache);
     let sink: ProgressSink = Arc::new(Mutex::new(progress));
-    let observer = Observer {
-        bounds: b,
-        evaluations: obj.evaluation_counter(),
-        simulations: cache.miss_counter(),
-        sink,
+    // the no-restraint curve (for the plot) runs beside the search, counted apart
+    let nb_cache = SimCache::new(&job.cache_dir);
+    let nb_obj = Objective::new(&job.data, base.clone(), b, &nb_cache);
+    let nb_case = base.with_restraint(false);
+    let (search, nb) = if job.method == Method::Multilevel {
+        let spec = &job.multilevel;
+        crate::check::positive("coarse dx", spec.coarse_dx_m)
+            .map_err(|e| FitError::BadJob(format!("multilevel: {e}")))?;
+        let one_level = spec.coarse_dx_m <= job.dx_m * (1.0 + 1e-9);
+        let mut cbase = base.clone();
+        cbase.dx_m = spec.coarse_dx_m;
+        let cobj = Objective::new(&job.data, cbase, b, &cache);
+        let sink2 = sink.clone();
+        let (r, nb) = rayon::join(
+            || {
+                let mut f = |s: &multilevel::Step<'_>| {
+                    if let Ok(mut g) = sink2.lock() {
+                        g(&Progress {
+                            level: s.level.to_string(),
+                            best_d_sigma_pa: s.best_d_sigma_pa,
+                            iteration: 0,
+                            evaluations: 0,
+                            simulations: s.simulations,
+                            best_cost_kg: s.best_cost_kg,
+                            best_pa: s.best_pa,
+                        })
+                    }
+                };
+                let coarse = if one_level { &obj } else { &cobj };
+                multilevel::run(coarse, &obj, one_level, spec, &mut f)
+            },
+            || nb_obj.run_case(&nb_case),
+        );
+        let (m, best) = r?;
+        let points: u64 = m.levels.iter().map(|l| l.points.len() as u64).sum();
+        let termination = format!(
+            "multilevel: {}",
+            m.levels
+                .iter()
+                .map(|l| format!("{} points at {}", l.points.len(), l.name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        (
+            Search {
+                best,
+                iterations: m.levels.last().map_or(0, |l| l.points.len() as u64),
+                evaluations: points,
+                termination,
+                uncertainty: None,
+                uncertainty_error: None,
+                multilevel: Some(m),
+            },
+            nb,
+        )
+    } else {
+        let observer = Observer {
+            bounds: b,
+            level: format!("{:.1} mm", 1e3 * job.dx_m),
+            gamma_f: base.mix.mix.restraint.strain_limit,
+            evaluations: obj.evaluation_counter(),
+            simulations: cache.miss_counter(),
+            sink,
+        };
+        let (best_u, iterations, termination) =
+            run_optimiser(job, &obj, b.to_unit(start), observer)?;
+        let best_u = [best_u[0].clamp(0.0, 1.0), best_u[1].clamp(0.0, 1.0)];
+        let best = b.to_pa(best_u);
+        let evaluations = obj.evaluations();
+        // uncertainty and the no-restraint curve in parallel
+        let (unc, nb) = rayon::join(
+            || uncertainty::analyse(&obj, best),
+            || nb_obj.run_case(&nb_case),
+        );
+        let (uncertainty, uncertainty_error) = match unc {
+            Ok(u) => (Some(u), None),
+            Err(FitError::Uncertainty(m)) => (None, Some(m)),
+            Err(e) => return Err(e),
+        };
+        (
+            Search {
+                best,
+                iterations,
+                evaluations,
+                termination,
+                uncertainty,
+                uncertainty_error,
+                multilevel: None,
+            },
+            nb,
+        )
     };
-    let (best_u, iterations, termination) = run_optimiser(job, &obj, b.to_unit(start), observer)?;
-    let best_u = [best_u[0].clamp(0.0, 1.0), best_u[1].clamp(0.0, 1.0)];
-    let best = b.to_pa(best_u);
-    let evaluations = obj.evaluations();
-    // uncertainty, the fitted and the no-restraint curve (in parallel where independent)
-    let (unc, nb) = rayon::join(
-        || uncertainty::analyse(&obj, best),
-        || obj.run_case(&base.with_restraint(false)),
-    );
-    let (uncertainty, uncertainty_error) = match unc {
-        Ok(u) => (Some(u), None),
-        Err(FitError::Uncertainty(m)) => (None, Some(m)),
-        Err(e) => return Err(e),
-    };
+    let best = search.best;
     let fitted = obj.simulate(best)?;
     let cost = obj.cost_of(&fitted);
     let fitted = fitted.outcome.ok_or_else(|| {
@@ -358,13 +456,14 @@ pub fn fit(
         start_pa: start,
         bounds: b,
         seed: job.seed,
-        iterations,
-        evaluations,
-        simulations_run: cache.misses(),
-        simulations_cached: cache.hits(),
-        termination,
-        uncertainty,
-        uncertainty_error,
+        iterations: search.iterations,
+        evaluations: search.evaluations,
+        simulations_run: cache.misses() + nb_cache.misses(),
+        simulations_cached: cache.hits() + nb_cache.hits(),
+        termination: search.termination,
+        uncertainty: search.uncertainty,
+        uncertainty_error: search.uncertainty_error,
+        multilevel: search.multilevel,
         provenance: Provenance {
             data_file: job.data.path.display().to_string(),
             data_hash: job.data.hash.clone(),
@@ -373,6 +472,7 @@ pub fn fit(
             mix: job.mix.name.clone(),
             fidelity: job.fidelity,
             dx_m: job.dx_m,
+            dx_source: job.dx_source.clone(),
             end_time_s: match &base.test {
                 TestSpec::Vfunnel(v) => v.end_time_s,
                 TestSpec::Lbox(l) => l.end_time_s,
@@ -384,6 +484,17 @@ pub fn fit(
     Ok((report, curves))
 }
 
+/// What a search found.
+struct Search {
+    best: [Real; 2],
+    iterations: u64,
+    evaluations: u64,
+    termination: String,
+    uncertainty: Option<Uncertainty>,
+    uncertainty_error: Option<String>,
+    multilevel: Option<MultilevelReport>,
+}
+
 fn run_optimiser(
     job: &FitJob,
     obj: &Objective<'_>,
@@ -392,6 +503,9 @@ fn run_optimiser(
 ) -> Result<([Real; 2], u64, String), FitError> {
     let err = |e: argmin::core::Error| FitError::Optimiser(format!("{e:#}"));
     match job.method {
+        Method::Multilevel => Err(FitError::BadJob(
+            "the multilevel method has no argmin optimiser loop".into(),
+        )),
         Method::NelderMead => {
             let f = job.simplex_fraction;
             let mut simplex = vec![u0];

@@ -35,10 +35,23 @@ pub fn write(dir: &Path, report: &FitReport, curves: &FitCurves) -> std::io::Res
 /// The SVG of the data points, the fitted curve and the no-restraint curve
 /// ([`crate::output::plot::mass_time`], as the report's Fig. 9).
 pub fn plot(report: &FitReport, c: &FitCurves) -> Result<String, String> {
-    let title = format!(
+    let mut title = format!(
         "V-funnel {}: a = {:.0} Pa, b = {:.0} Pa, RMS {:.3} kg",
         report.provenance.mix, report.a_pa, report.b_pa, report.cost_kg
     );
+    if let Some(m) = &report.multilevel {
+        title.push_str(&format!(
+            "; d_sigma = {:.0} +- {:.0} Pa (stat.) {:+.0} Pa (resolution, {})",
+            m.d_sigma_pa,
+            m.d_sigma_se_pa,
+            m.d_sigma_resolution_pa,
+            m.levels
+                .iter()
+                .map(|l| format!("{:.0} mm", 1e3 * l.dx_m))
+                .collect::<Vec<_>>()
+                .join(" vs ")
+        ));
+    }
     let curve = |o: &crate::concrete::Outcome| -> Vec<(f64, f64)> {
         o.time_s
             .iter()

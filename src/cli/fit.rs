@@ -22,6 +22,9 @@ pub enum FidelityArg {
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 pub enum MethodArg {
+    /// d_sigma = gamma_f b - gamma_f^2 a on coarse simulations, then space-mapped to the fit's
+    /// spacing (default).
+    Multilevel,
     NelderMead,
     Pso,
 }
@@ -36,15 +39,33 @@ pub struct FitArgs {
     /// Mixes file (default: the shipped data/mixes.toml).
     #[arg(long)]
     pub mixes: Option<PathBuf>,
-    /// Resolution of the simulations.
-    #[arg(long, value_enum, default_value = "coarse")]
-    pub fidelity: FidelityArg,
-    /// Particle spacing, m (overrides the fidelity's).
+    /// Resolution of the simulations (default: the data file's `# dx_m`, else the paper's
+    /// 10 mm).
+    #[arg(long, value_enum)]
+    pub fidelity: Option<FidelityArg>,
+    /// Particle spacing, m (overrides the fidelity's and the data's).
     #[arg(long)]
     pub dx: Option<f64>,
     /// Optimiser.
-    #[arg(long, value_enum, default_value = "nelder-mead")]
+    #[arg(long, value_enum, default_value = "multilevel")]
     pub method: MethodArg,
+    /// Multilevel: the coarse level's spacing, m (at or above the fit's spacing: one level).
+    #[arg(long, default_value_t = 0.02)]
+    pub coarse_dx: f64,
+    /// Multilevel: the start (and, unless the data tell, held) vertex b / (2 a gamma_f) of
+    /// Eq. 12's parabola (> 0.5).
+    #[arg(long, default_value_t = 1.0)]
+    pub vertex: f64,
+    /// Multilevel: adopt the vertex the coarse profile prefers (default: report it, hold
+    /// --vertex).
+    #[arg(long)]
+    pub fit_vertex: bool,
+    /// Multilevel: the coarse grid's number of d_sigma points (>= 3).
+    #[arg(long, default_value_t = 7)]
+    pub grid: usize,
+    /// Multilevel: the most simulations at the fit's spacing.
+    #[arg(long, default_value_t = 5)]
+    pub max_fine: usize,
     /// Bounds of a and b, Pa.
     #[arg(long, default_value = "a=0:3000,b=0:3000")]
     pub bounds: String,
@@ -121,18 +142,45 @@ pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
         Some(p) => MixBook::load(p).map_err(|e| bad(e.to_string()))?,
         None => MixBook::shipped(),
     };
-    let fidelity = match a.fidelity {
+    let named = a.fidelity.map(|f| match f {
         FidelityArg::Coarse => Fidelity::Coarse,
         FidelityArg::Paper => Fidelity::Paper,
-    };
-    let dx = a.dx.unwrap_or(fidelity.dx_m());
-    if !(dx.is_finite() && dx > 0.0) {
-        return Err(bad(format!("--dx {dx}: expected a finite value > 0 (m)")));
+    });
+    if let Some(dx) = a.dx {
+        if !(dx.is_finite() && dx > 0.0) {
+            return Err(bad(format!("--dx {dx}: expected a finite value > 0 (m)")));
+        }
     }
     if a.generate {
-        return generate(&a, &book, dx, fidelity);
+        let fidelity = named.unwrap_or(Fidelity::Paper);
+        return generate(&a, &book, a.dx.unwrap_or(fidelity.dx_m()), fidelity);
     }
     let data = Series::load(&a.data).map_err(|e| bad(e.to_string()))?;
+    // the spacing: --dx, else --fidelity, else the data's own, else the paper's
+    let data_dx = data.dx_m().map_err(|e| bad(e.to_string()))?;
+    let (dx, dx_source) = match (a.dx, named, data_dx) {
+        (Some(dx), _, _) => (dx, "--dx".to_string()),
+        (None, Some(f), _) => (f.dx_m(), format!("--fidelity {}", f.name())),
+        (None, None, Some(dx)) => (
+            dx,
+            format!(
+                "the data's own spacing (`# dx_m: {dx}`, {}:{})",
+                a.data.display(),
+                data.header_line.get("dx_m").copied().unwrap_or(0)
+            ),
+        ),
+        (None, None, None) => (
+            Fidelity::Paper.dx_m(),
+            "the paper's 10 mm (the data file does not say its spacing)".to_string(),
+        ),
+    };
+    let fidelity = named.unwrap_or(if (dx - Fidelity::Paper.dx_m()).abs() < 1e-12 {
+        Fidelity::Paper
+    } else if (dx - Fidelity::Test.dx_m()).abs() < 1e-12 {
+        Fidelity::Test
+    } else {
+        Fidelity::Coarse
+    });
     for w in &data.warnings {
         eprintln!("warning: {w}");
     }
@@ -162,8 +210,33 @@ pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
     }
     job.fidelity = fidelity;
     job.dx_m = dx;
+    job.dx_source = dx_source;
     job.end_time_s = a.end_time;
+    job.multilevel.coarse_dx_m = a.coarse_dx;
+    job.multilevel.vertex = a.vertex;
+    job.multilevel.fit_vertex = a.fit_vertex;
+    job.multilevel.grid_points = a.grid;
+    job.multilevel.max_fine_simulations = a.max_fine;
+    if !(a.coarse_dx.is_finite() && a.coarse_dx > 0.0) {
+        return Err(bad(format!(
+            "--coarse-dx {}: expected a finite value > 0 (m)",
+            a.coarse_dx
+        )));
+    }
+    if !(a.vertex.is_finite() && a.vertex > 0.5) {
+        return Err(bad(format!(
+            "--vertex {}: expected a finite value > 0.5 (b / (2 a gamma_f))",
+            a.vertex
+        )));
+    }
+    if a.grid < 3 || a.max_fine < 1 {
+        return Err(bad(format!(
+            "--grid {} / --max-fine {}: expected at least 3 / 1",
+            a.grid, a.max_fine
+        )));
+    }
     job.method = match a.method {
+        MethodArg::Multilevel => Method::Multilevel,
         MethodArg::NelderMead => Method::NelderMead,
         MethodArg::Pso => Method::Pso,
     };
@@ -191,10 +264,17 @@ pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
     let lines = !a.quiet && pb.is_hidden();
     let pb2 = pb.clone();
     let t0 = Instant::now();
+    if !a.quiet {
+        eprintln!(
+            "fit {name}: dx = {} mm from {}",
+            1e3 * job.dx_m,
+            job.dx_source
+        );
+    }
     let (report, curves) = calibrate::fit(&job, move |p| {
         let msg = format!(
-            "iteration {} evaluations {} simulations {} best cost {:.4} kg at a = {:.1} Pa, b = {:.1} Pa",
-            p.iteration, p.evaluations, p.simulations, p.best_cost_kg, p.best_pa[0], p.best_pa[1]
+            "{}: {} simulations, best d_sigma {:.1} Pa (a = {:.1} Pa, b = {:.1} Pa), RMS {:.4} kg",
+            p.level, p.simulations, p.best_d_sigma_pa, p.best_pa[0], p.best_pa[1], p.best_cost_kg
         );
         if lines {
             eprintln!("{msg}");
@@ -229,6 +309,23 @@ pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
             wall,
             report.termination
         );
+        if let Some(m) = &report.multilevel {
+            eprintln!("{}", m.verdict);
+            for l in &m.levels {
+                eprintln!(
+                    "  {}: {} points, {} simulations run, d_sigma {:.1} Pa, RMS {:.4} kg",
+                    l.name,
+                    l.points.len(),
+                    l.simulations_run,
+                    l.d_sigma_pa,
+                    l.cost_kg
+                );
+            }
+            eprintln!(
+                "  residual sd {:.4} kg; slope from {}",
+                m.residual_sd_kg, m.slope_from
+            );
+        }
         match (&report.uncertainty, &report.uncertainty_error) {
             (Some(u), _) => {
                 eprintln!("{}", u.verdict);

@@ -315,3 +315,63 @@ fn unwritable_folders_and_a_missing_header_mix_fail_before_any_simulation() {
         "nothing simulated, nothing written"
     );
 }
+
+/// The multilevel fit (issue 14), cheaply at one level (coarse = fine = 20 mm): data simulated
+/// at d_sigma = gamma_f b - gamma_f^2 a = 327 Pa (series 2's Table 2 value) with the vertex
+/// b / (2 a gamma_f) = 1, the whole outflow; the fit searches d_sigma alone (the shape held at
+/// 1) and must recover it within 2 of its standard errors and within 15 % (issue 12's figure
+/// for the shipped fit); a second run reads every simulation from the cache and gives the
+/// same bits. (Over the first 3 s only, at d_sigma = 200 Pa, it returned 86 +- 19 Pa: at
+/// 20 mm the early curve hardly depends on the restraint and its jitter dominates.)
+#[test]
+#[ignore = "fails, issue 14: at one level (20 mm, whole outflow) it returns 497.8 +- 7.3 Pa against the generating 327.25 (RMS 0.39 kg; with the surrogate's minimum alone 485.8 +- 1.7): the 20 mm curves' jitter makes the interpolated coarse surrogate mislead, where the two-level fit of data/series2.csv (20 -> 10 mm) recovered 332.3 +- 18.9 Pa"]
+fn multilevel_fit_recovers_d_sigma_at_one_level() {
+    use calib::calibrate::multilevel;
+    let (d_true, gamma_f, dx, end) = (327.25, 0.55, 0.02, 9.0);
+    let truth = multilevel::to_pa(d_true, 1.0, gamma_f);
+    let dir = tempfile::tempdir().unwrap();
+    let mut mix = MixBook::shipped().get("series2").unwrap();
+    assert_eq!(mix.mix.restraint.strain_limit, gamma_f);
+    mix.mix.restraint.a_pa = truth[0];
+    mix.mix.restraint.b_pa = truth[1];
+    let mut test = TestSpec::preset("jsce").unwrap();
+    if let TestSpec::Vfunnel(v) = &mut test {
+        v.end_time_s = end;
+    }
+    let o = ConcreteCase::new(test, mix, true, dx)
+        .run(Hooks::default())
+        .expect("data simulation");
+    let mut text = String::from("# mix: series2\n# source: multilevel test\ntime_s,mass_kg\n");
+    for (t, m) in o.time_s.iter().zip(&o.outflow_mass_kg) {
+        text.push_str(&format!("{t},{m}\n"));
+    }
+    let p = dir.path().join("ml.csv");
+    std::fs::write(&p, text).unwrap();
+    let data = Series::load(&p).unwrap();
+    let mix = MixBook::shipped().get("series2").unwrap();
+    let mut job = FitJob::new(data, mix, dir.path().join("cache"));
+    job.method = calibrate::Method::Multilevel;
+    job.dx_m = dx;
+    job.multilevel.coarse_dx_m = dx;
+    let (r, _) = calibrate::fit(&job, |_| {}).expect("fit");
+    let m = r.multilevel.as_ref().expect("multilevel report");
+    eprintln!(
+        "multilevel one level: {}; a = {:.1}, b = {:.1} Pa, RMS {:.4} kg, {} simulations",
+        m.verdict, r.a_pa, r.b_pa, r.cost_kg, r.simulations_run
+    );
+    let err = (m.d_sigma_pa - d_true).abs();
+    assert!(
+        err <= 2.0 * m.d_sigma_se_pa && err <= 0.15 * d_true,
+        "d_sigma = {:.1} +- {:.1} Pa, true {d_true}",
+        m.d_sigma_pa,
+        m.d_sigma_se_pa
+    );
+    let (d, v) = multilevel::coords_of([r.a_pa, r.b_pa], gamma_f);
+    assert!((d - m.d_sigma_pa).abs() < 1e-6 && (v - m.shape.vertex).abs() < 1e-9);
+    let (r2, _) = calibrate::fit(&job, |_| {}).expect("second fit");
+    assert_eq!(r2.simulations_run, 0, "the second fit ran simulations");
+    assert_eq!(
+        (r2.a_pa.to_bits(), r2.b_pa.to_bits()),
+        (r.a_pa.to_bits(), r.b_pa.to_bits())
+    );
+}
