@@ -29,6 +29,8 @@ pub enum ViscosityOperatorArg {
     Laplacian,
     /// The divergence of the rheology's stress (`[solver] viscosity_operator`).
     StressDivergence,
+    /// The rheology's stress divergence by deferred correction on the Laplacian solve.
+    StressDivergenceDeferred,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -203,6 +205,9 @@ pub fn case_from_args(
     case.viscosity_operator = c.viscosity_operator.map(|o| match o {
         ViscosityOperatorArg::Laplacian => ViscosityOperatorKind::Laplacian,
         ViscosityOperatorArg::StressDivergence => ViscosityOperatorKind::StressDivergence,
+        ViscosityOperatorArg::StressDivergenceDeferred => {
+            ViscosityOperatorKind::StressDivergenceDeferred
+        }
     });
     case.scene().map_err(|e| bad(format!("{test}: {e}")))?;
     Ok(case)

@@ -213,6 +213,20 @@ pub enum ViscosityOperatorKind {
     Laplacian,
     /// The divergence of the rheology's stress through the corrected strain-rate operator.
     StressDivergence,
+    /// The symmetric SPH divergence of the rheology's stress, by deferred correction on the
+    /// [Weiler2018] Laplacian solve (`sph::viscosity::deferred_stress`).
+    StressDivergenceDeferred,
+}
+
+impl ViscosityOperatorKind {
+    /// Whether `[solver] viscosity_stabilisation` applies.
+    pub fn takes_stabilisation(self) -> bool {
+        matches!(
+            self,
+            ViscosityOperatorKind::StressDivergence
+                | ViscosityOperatorKind::StressDivergenceDeferred
+        )
+    }
 }
 
 /// `[solver]`: every key is optional; an omitted key takes the solver's default
@@ -265,14 +279,17 @@ pub struct SolverSpec {
     /// Viscosity towards walls over the particle's own (default 1 = no-slip).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viscosity_boundary_factor: Option<Real>,
-    /// The discrete viscous force: `"laplacian"` (default, [Weiler2018]) or
+    /// The discrete viscous force: `"laplacian"` (default, [Weiler2018]),
     /// `"stress_divergence"` (the divergence of the rheology's own stress 2 mu D through the
-    /// corrected strain-rate operator; `sph::viscosity::stress_divergence`).
+    /// corrected strain-rate operator; `sph::viscosity::stress_divergence`) or
+    /// `"stress_divergence_deferred"` (its symmetric SPH divergence by deferred correction on
+    /// the Laplacian solve; `sph::viscosity::deferred_stress`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viscosity_operator: Option<ViscosityOperatorKind>,
-    /// `"stress_divergence"` only: fraction of the Laplacian with the same viscosity added to
-    /// damp zero-energy modes (dimensionless, >= 0; default
-    /// `sph::viscosity::stress_divergence::DEFAULT_STABILISATION`).
+    /// `"stress_divergence"` and `"stress_divergence_deferred"` only: fraction of the
+    /// Laplacian with the same viscosity in the operator, against zero-energy modes
+    /// (dimensionless, >= 0; default `sph::viscosity::stress_divergence::DEFAULT_STABILISATION`
+    /// and `sph::viscosity::deferred_stress::DEFAULT_STABILISATION`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viscosity_stabilisation: Option<Real>,
     /// WCSPH: artificial speed of sound c0, m/s (default 10 max(sqrt(2 |g| H), |v0|), H the

@@ -54,6 +54,13 @@ impl SceneSpec {
                             ),
                         }
                     }
+                    ViscosityOperatorKind::StressDivergenceDeferred => {
+                        ViscosityOperator::StressDivergenceDeferred {
+                            stabilisation: s.viscosity_stabilisation.unwrap_or(
+                                crate::sph::viscosity::deferred_stress::DEFAULT_STABILISATION,
+                            ),
+                        }
+                    }
                 },
                 wall_law: match &self.wall_slip {
                     None => WallLaw::NoSlip,
@@ -90,9 +97,16 @@ impl SceneSpec {
             .get_or_insert(visc.boundary_factor);
         // the operator's keys are written only where it is not the default, so the resolved
         // scenes (and manifests) of Laplacian runs stay as they were
-        if s.viscosity_operator == Some(ViscosityOperatorKind::StressDivergence) {
-            s.viscosity_stabilisation
-                .get_or_insert(crate::sph::viscosity::stress_divergence::DEFAULT_STABILISATION);
+        match s.viscosity_operator {
+            Some(ViscosityOperatorKind::StressDivergence) => {
+                s.viscosity_stabilisation
+                    .get_or_insert(crate::sph::viscosity::stress_divergence::DEFAULT_STABILISATION);
+            }
+            Some(ViscosityOperatorKind::StressDivergenceDeferred) => {
+                s.viscosity_stabilisation
+                    .get_or_insert(crate::sph::viscosity::deferred_stress::DEFAULT_STABILISATION);
+            }
+            _ => {}
         }
         match s.integrator {
             IntegratorKind::Dfsph => {

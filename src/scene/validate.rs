@@ -252,12 +252,15 @@ impl SceneSpec {
             c.non_negative("solver.viscosity_boundary_factor", f)?;
         }
         if let Some(f) = s.viscosity_stabilisation {
-            if s.viscosity_operator != Some(ViscosityOperatorKind::StressDivergence) {
+            if !s
+                .viscosity_operator
+                .is_some_and(ViscosityOperatorKind::takes_stabilisation)
+            {
                 return Err(c.r.other(
                     "solver.viscosity_stabilisation",
                     "solver.viscosity_stabilisation applies to viscosity_operator = \
-                     \"stress_divergence\" only: remove the key or set \
-                     solver.viscosity_operator = \"stress_divergence\""
+                     \"stress_divergence\" or \"stress_divergence_deferred\" only: remove \
+                     the key or set solver.viscosity_operator to one of them"
                         .to_string(),
                 ));
             }

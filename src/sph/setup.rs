@@ -158,6 +158,12 @@ pub enum ViscosityOperator {
     /// stress 2 mu D ([`crate::sph::viscosity::StressDivergence`]), blended with the Laplacian
     /// of the same mu: (1 - stabilisation) K + stabilisation L (0 = pure stress divergence).
     StressDivergence { stabilisation: Real },
+    /// The [Weiler2018] Laplacian solve plus, by deferred correction, the explicit difference
+    /// between the symmetric divergence of the rheology's stress 2 mu D and the Laplacian's
+    /// force at the step's start velocity, so a steady state balances
+    /// (1 - stabilisation) div tau + stabilisation L
+    /// ([`crate::sph::viscosity::deferred_stress`]; 0 = the stress divergence alone).
+    StressDivergenceDeferred { stabilisation: Real },
 }
 
 /// Tangential law between fluid and wall (boundary) particles.

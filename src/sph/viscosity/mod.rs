@@ -1,4 +1,5 @@
 //! Viscosity integrators.
+pub mod deferred_stress;
 pub mod stress_divergence;
 pub mod wall_slip;
 pub mod weiler2018;

@@ -5,6 +5,7 @@ use super::*;
 use crate::sph::fluid::VectorWarm;
 use crate::sph::rheology::RheologyInput;
 use crate::sph::strain_rate;
+use crate::sph::viscosity::deferred_stress::{self, DeferredInputs};
 use crate::sph::viscosity::stress_divergence::{StressDivergence, StressSystem};
 use crate::sph::viscosity::wall_slip::{self, SlipBlock};
 use crate::sph::viscosity::weiler2018::{self, ViscousSystem, Weiler2018};
@@ -41,6 +42,8 @@ pub(super) struct ImplicitViscosity {
     pub(super) drag: Vec<SlipBlock>,
     /// C_i and E_i of the strain-rate operator (stress-divergence viscosity only).
     pub(super) strain_op: Vec<(Sym3, Vec3)>,
+    /// The deferred correction of this step, m/s^2 (deferred stress divergence only).
+    pub(super) deferred: Vec<Vec3>,
 }
 
 impl ImplicitViscosity {
@@ -65,6 +68,7 @@ impl ImplicitViscosity {
             wall_ell,
             drag: Vec::new(),
             strain_op: Vec::new(),
+            deferred: Vec::new(),
         }
     }
 }
@@ -109,6 +113,33 @@ impl World {
                 *mu = rh.apparent_viscosity(&inp, st);
             });
         self.scratch_strain = d_tensor;
+        if let ViscosityOperator::StressDivergenceDeferred { stabilisation } =
+            self.params.viscosity.operator
+        {
+            self.deferred_correction(stabilisation);
+        }
+    }
+
+    /// The deferred stress-divergence correction at this step's start velocity, from the
+    /// strain rates and viscosities the rheology just computed ([`deferred_stress`]).
+    fn deferred_correction(&mut self, stabilisation: Real) {
+        let inputs = DeferredInputs {
+            fluid: &self.fluid_pairs,
+            boundary: &self.boundary_pairs,
+            boundary_volume: &self.boundary.volume,
+            mass: self.mass,
+            rest_density: self.rest_density,
+            density: &self.fluid.rho,
+            viscosity: &self.fluid.mu,
+            strain_rate: &self.scratch_strain,
+            velocity: &self.fluid.v,
+            smoothing_length: self.kernel.smoothing_length(),
+            laplacian_correction: self.viscosity.lattice_correction,
+            boundary_factor: self.params.viscosity.boundary_factor,
+            no_slip_walls: matches!(self.params.viscosity.wall_law, WallLaw::NoSlip),
+            stabilisation,
+        };
+        deferred_stress::correction(&inputs, &mut self.viscosity.deferred);
     }
 
     /// The implicit viscosity solve. Returns CG iterations.
@@ -137,8 +168,18 @@ impl World {
         let it = if self.fluid.mu.iter().all(|&m| m == 0.0) && drag.is_empty() {
             0
         } else {
-            match self.params.viscosity.operator {
-                ViscosityOperator::Laplacian => {
+            let operator = self.params.viscosity.operator;
+            if let ViscosityOperator::StressDivergenceDeferred { .. } = operator {
+                // v* += dt (1 - f)(a^SD - a^L)(v^n), then the Laplacian solve
+                self.fluid
+                    .v
+                    .par_iter_mut()
+                    .zip(vs.deferred.par_iter())
+                    .for_each(|(v, &a)| *v += a * dt);
+            }
+            match operator {
+                ViscosityOperator::Laplacian
+                | ViscosityOperator::StressDivergenceDeferred { .. } => {
                     let sys = ViscousSystem {
                         fluid: &self.fluid_pairs,
                         boundary: &self.boundary_pairs,
