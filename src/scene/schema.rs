@@ -286,10 +286,11 @@ pub struct SolverSpec {
     /// the Laplacian solve; `sph::viscosity::deferred_stress`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viscosity_operator: Option<ViscosityOperatorKind>,
-    /// `"stress_divergence"` and `"stress_divergence_deferred"` only: fraction of the
-    /// Laplacian with the same viscosity in the operator, against zero-energy modes
-    /// (dimensionless, >= 0; default `sph::viscosity::stress_divergence::DEFAULT_STABILISATION`
-    /// and `sph::viscosity::deferred_stress::DEFAULT_STABILISATION`).
+    /// Against zero-energy (odd-even) modes, dimensionless, >= 0. `"stress_divergence"`: the
+    /// fraction of the Laplacian with the same viscosity blended into the operator (default
+    /// `sph::viscosity::stress_divergence::DEFAULT_STABILISATION`); `"stress_divergence_deferred"`:
+    /// the weight of its hourglass term (default
+    /// `sph::viscosity::deferred_stress::DEFAULT_STABILISATION`). Other operators reject it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viscosity_stabilisation: Option<Real>,
     /// WCSPH: artificial speed of sound c0, m/s (default 10 max(sqrt(2 |g| H), |v0|), H the

@@ -159,10 +159,10 @@ pub enum ViscosityOperator {
     /// of the same mu: (1 - stabilisation) K + stabilisation L (0 = pure stress divergence).
     StressDivergence { stabilisation: Real },
     /// The [Weiler2018] Laplacian solve plus, by deferred correction, the explicit difference
-    /// between the symmetric divergence of the rheology's stress 2 mu D and the Laplacian's
-    /// force at the step's start velocity, so a steady state balances
-    /// (1 - stabilisation) div tau + stabilisation L
-    /// ([`crate::sph::viscosity::deferred_stress`]; 0 = the stress divergence alone).
+    /// between the symmetric divergence of the rheology's stress 2 mu D (with an hourglass
+    /// term of weight `stabilisation`) and the Laplacian's force at the step's start velocity,
+    /// so a steady state balances the stress divergence
+    /// ([`crate::sph::viscosity::deferred_stress`]).
     StressDivergenceDeferred { stabilisation: Real },
 }
 

@@ -103,12 +103,28 @@ fn wall_extrapolation(depth_b: &[Real], b: usize, di: Real) -> Real {
 /// [Morris1997]: J. P. Morris, P. J. Fox, Y. Zhu, Modeling low Reynolds number
 /// incompressible flows using SPH, J. Comput. Phys. 136 (1997) 214-226.
 pub fn strain_rates(s: &StrainInputs<'_>, v: &[Vec3], out: &mut Vec<Sym3>) {
+    gradients(s, v, out, |l| Sym3::sym_of(l));
+}
+
+/// The corrected velocity gradients L_i themselves (of which [`strain_rates`] gives the
+/// symmetric parts), [L_i]_ab = d v_a / d x_b, 1/s.
+pub fn velocity_gradients(s: &StrainInputs<'_>, v: &[Vec3], out: &mut Vec<[[Real; 3]; 3]>) {
+    gradients(s, v, out, |l| *l);
+}
+
+/// The corrected velocity gradient of every particle (see [`strain_rates`]), mapped by `f`.
+fn gradients<T: Copy + Default + Send>(
+    s: &StrainInputs<'_>,
+    v: &[Vec3],
+    out: &mut Vec<T>,
+    f: impl Fn(&[[Real; 3]; 3]) -> T + Sync,
+) {
     let n = s.density.len();
     let (vol_b, depth_b) = (s.boundary_volume, s.boundary_depth);
     let (rho, wall_d, mass) = (s.density, s.wall_distance, s.mass);
     let walls_take_part = s.walls_take_part();
     let d_floor = 0.25 * s.spacing;
-    out.resize(n, Sym3::default());
+    out.resize(n, T::default());
     PairList::gather2(out, s.fluid_pairs, s.boundary_pairs, |i, nf, nb| {
         let vi = v[i];
         let mut g = [[0.0; 3]; 3];
@@ -142,7 +158,7 @@ pub fn strain_rates(s: &StrainInputs<'_>, v: &[Vec3], out: &mut Vec<Sym3>) {
             }
         }
         let Some(mi) = correction_inverse(m) else {
-            return Sym3::sym_of(&g);
+            return f(&g);
         };
         let mi = mi.0;
         let minv = [
@@ -156,7 +172,7 @@ pub fn strain_rates(s: &StrainInputs<'_>, v: &[Vec3], out: &mut Vec<Sym3>) {
                 l[a][b] = g[a][0] * minv[0][b] + g[a][1] * minv[1][b] + g[a][2] * minv[2][b];
             }
         }
-        Sym3::sym_of(&l)
+        f(&l)
     });
 }
 

@@ -1,14 +1,27 @@
 //! Hydrostatic column (spec section 8): p(z) = rho g (H - z).
 
 use super::*;
+use calib::scene::schema::ViscosityOperatorKind;
 
 const SCENE: &str = include_str!("../../studies/scenes/hydrostatic.toml");
 
 #[test]
 fn resting_column_has_hydrostatic_pressure() {
+    column(None);
+}
+
+/// The same column with the deferred stress-divergence viscosity: a fluid at rest has no
+/// stress, so the pressure alone carries the weight whatever the viscous operator.
+#[test]
+fn resting_column_has_hydrostatic_pressure_deferred_stress() {
+    column(Some(ViscosityOperatorKind::StressDivergenceDeferred));
+}
+
+fn column(operator: Option<ViscosityOperatorKind>) {
     // dx = 5 mm (20 x 20 x 40 particles). At the shipped 10 mm the same checks measure +5 %
     // (wall) and +3.8 % (extrapolated): the error halves per halving of dx (+1.1 %, +0.8 % here).
-    let spec = scene_of(SCENE).with_dx(0.005);
+    let mut spec = scene_of(SCENE).with_dx(0.005);
+    spec.solver.viscosity_operator = operator;
     let mut w = world_of(&spec);
     let (rho0, g) = (2300.0, 9.81);
     let dx = spec.dx_m;

@@ -125,6 +125,13 @@ fn newtonian_poiseuille_stress_divergence() {
     newtonian("dfsph", "viscosity_operator = \"stress_divergence\"");
 }
 
+/// The deferred stress divergence (`viscosity_operator = "stress_divergence_deferred"`) within
+/// the same tolerance.
+#[test]
+fn newtonian_poiseuille_stress_divergence_deferred() {
+    newtonian("dfsph", "viscosity_operator = \"stress_divergence_deferred\"");
+}
+
 #[test]
 fn newtonian_poiseuille_wcsph() {
     newtonian("wcsph", "");
@@ -139,6 +146,12 @@ fn bingham_poiseuille_plug_and_profile() {
 #[test]
 fn bingham_poiseuille_stress_divergence() {
     bingham("viscosity_operator = \"stress_divergence\"");
+}
+
+/// The deferred stress divergence on the same channel.
+#[test]
+fn bingham_poiseuille_stress_divergence_deferred() {
+    bingham("viscosity_operator = \"stress_divergence_deferred\"");
 }
 
 fn bingham(solver_extra: &str) {
@@ -196,4 +209,22 @@ fn bingham(solver_extra: &str) {
         "profile off by {:.1} % of u_plug",
         100.0 * worst
     );
+}
+
+/// Diagnostics (issue 12): the Newtonian channel with `[solver]` lines from the environment
+/// variable POISEUILLE_SOLVER (`\\n` separates lines); prints the profile, then asserts as
+/// the tests above.
+#[test]
+#[ignore = "diagnostic: run by hand with --ignored --nocapture"]
+fn newtonian_poiseuille_variant() {
+    let extra = std::env::var("POISEUILLE_SOLVER").unwrap_or_default();
+    newtonian("dfsph", &extra.replace("\\n", "\n"));
+}
+
+/// Diagnostics (issue 12): the Bingham channel with `[solver]` lines from POISEUILLE_SOLVER.
+#[test]
+#[ignore = "diagnostic: run by hand with --ignored --nocapture"]
+fn bingham_poiseuille_variant() {
+    let extra = std::env::var("POISEUILLE_SOLVER").unwrap_or_default();
+    bingham(&extra.replace("\\n", "\n"));
 }

@@ -12,41 +12,60 @@
 //!   implicit operator, the high-order one's difference from it explicit).
 //! - [Weiler2018] M. Weiler, D. Koschier, M. Brand, J. Bender, A physically consistent implicit
 //!   viscosity solver for SPH fluids, CGF 37(2) (2018) 145-155 (the implicit operator L).
-//! - [BonetLok1999], [Morris1997]: the corrected strain rate D with walls extrapolated, see
-//!   `sph::strain_rate`.
+//! - [Ganzenmuller2015] G. C. Ganzenmüller, An hourglass control algorithm for Lagrangian
+//!   Smooth Particle Hydrodynamics, CMAME 286 (2015) 87-106 (penalising the pair's deviation
+//!   from the field the particle gradients predict; here on velocities).
+//! - [BonetLok1999], [Morris1997]: the corrected velocity gradient L with walls extrapolated,
+//!   see `sph::strain_rate`.
 //!
 //! The Laplacian form of [Weiler2018] transmits the stress mu_ij (v_ij . x_ij) x_ij/|x_ij|^2
-//! pair by pair: exact for a Newtonian fluid in the bulk, but for a viscosity that varies
-//! steeply (a yield-stress fluid near its yield surface, a free surface where the corrected
-//! strain rate and the Laplacian's truncated sum disagree) the force is not the divergence of
-//! the stress tau = 2 mu D that the rheology computed, and a static deposit can hold more than
-//! its yield stress (issue 12). Here the force is that divergence, in the symmetric form
-//! (Eq. 2.25 [Monaghan1992] with the stress in place of the pressure; [ShaoLo2003]):
-//!   a_i^SD = sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad W_ij
-//!          + sum_b rho_0 V_b (tau_i + tau_b)/rho_i^2 . grad W_ib,   tau = 2 mu D,
+//! pair by pair: consistent for a Newtonian fluid in the bulk, but where the viscosity varies
+//! steeply (a yield-stress fluid near its yield surface, 1e4 against 5 Pa s) and at a free
+//! surface its force is not the divergence of the stress tau = 2 mu D that the rheology
+//! computed, and a static deposit holds several times its yield stress (issue 12). Here the
+//! force is that divergence, in the symmetric form (Eq. 2.25 [Monaghan1992] with the stress in
+//! place of the pressure; [ShaoLo2003]):
+//!   a_i^SD = sum_j m (tau_i/rho_i^2 + tau_j/rho_j^2) . grad W_ij
+//!          + sum_b rho_0 V_b (tau_i + tau_b)/rho_i^2 . grad W_ib,   tau = 2 mu sym(L),
 //! tau_b = boundary_factor * tau_i at no-slip walls (the wall carries the adjacent fluid's
-//! stress, the mirror of the wall's velocity; an assumption of calib). Slip walls add no term:
-//! the truncated fluid sum leaves the wall traction-free, and the slip drag of
-//! [`super::wall_slip`] in the implicit solve supplies the tangential traction instead.
-//! D_i is the rheology's (the same tensor mu_i was computed from), at the step's start velocity
-//! v^n. Explicit, the term would need dt <= 0.125 h^2 rho/mu (model.md, Sec. 1); as a deferred
-//! correction [KhoslaRubin1974] it is integrated as
-//!   (M + dt K_L) v^{n+1} = M (v* + dt (1 - f) (a^SD(v^n) - a^L(v^n))),
-//! a^L(v) = -K_L v / m the acceleration of the [Weiler2018] operator (lattice-corrected, walls
-//! as in its solve) at the same v^n, so a steady state v^{n+1} = v^n balances
-//! (1 - f) a^SD + f a^L: the rheology's stress divergence (f = 0, the default) or a blend with
-//! the Laplacian (`[solver] viscosity_stabilisation`). The implicit L keeps the step stable for
-//! any viscosity; modes where a^SD and a^L differ most (odd-even modes that the corrected
-//! gradient does not see) are damped by L only through the lag, an assumption of calib whose
-//! cost the tests measure.
+//! stress; an assumption of calib). Slip walls add no term: the truncated fluid sum leaves the
+//! wall traction-free and the slip drag of [`super::wall_slip`] in the implicit solve supplies
+//! the tangential traction instead. L_i is the gradient the rheology's D_i came from, at the
+//! step's start velocity v^n.
+//!
+//! A gradient of a gradient does not see odd-even (zigzag) velocity modes; alone, a^SD lets a
+//! Poiseuille profile carry a layer-to-layer zigzag of 11 % of u_max. The hourglass term
+//! [Ganzenmuller2015] is the [Weiler2018] pair term applied to the part of v_ij that the mean
+//! corrected gradient does not predict,
+//!   a_i^HG = sum_j k_ij x_ij (x_ij . (v_ij - (L_i + L_j)/2 x_ij)),
+//!   k_ij = 10 c mu_ij m gf_ij / (rho_i rho_j (|x_ij|^2 + 0.01 h^2))   (c the lattice correction),
+//! which vanishes for every quadratic velocity field (the mean of the end gradients is the
+//! midpoint gradient) wherever L is exact, so it damps the zigzag without touching a Poiseuille
+//! profile's balance; weighted by f (`[solver] viscosity_stabilisation`, default
+//! [`DEFAULT_STABILISATION`]).
+//!
+//! Explicit, a^SD would need dt <= 0.125 h^2 rho/mu (model.md, Sec. 1); as a deferred
+//! correction [KhoslaRubin1974] the step is
+//!   (M + dt K_L) v^{n+1} = M (v* + dt (a^SD + f a^HG - a^L)(v^n)),
+//! a^L = -K_L v / m the acceleration of the [Weiler2018] operator (lattice-corrected, walls as
+//! in its solve; fluid pairs k_ij x_ij (x_ij . v_ij)), so a steady state v^{n+1} = v^n balances
+//! a^SD + f a^HG: the rheology's own stress divergence. The implicit K_L keeps the step stable
+//! for any viscosity; a mode that a^SD does not see is multiplied by about -(1 - f) per step
+//! at large dt mu/(rho h^2) (undamped at f = 0).
+//!
+//! Measured (2 shared cores, release, RAYON_NUM_THREADS=1; commands in the branch's commit
+//! messages): see the commit that set the default.
 
 use crate::sph::neighbors::PairList;
 use crate::sph::{Real, Sym3, Vec3};
 
-/// Default Laplacian share f of the balance: 0, the rheology's stress divergence alone (the
-/// Laplacian still carries the implicit solve). Set per scene with
-/// `[solver] viscosity_stabilisation`.
-pub const DEFAULT_STABILISATION: Real = 0.0;
+type Mat3 = [[Real; 3]; 3];
+
+/// Default weight f of the hourglass term a^HG (see the module doc): 1, the full Laplacian on
+/// the velocity differences that the corrected gradient does not predict. Measured: f = 0
+/// leaves an 11 % zigzag in a Newtonian Poiseuille profile, f = 0.03 5.2 %, 0.1 2.8 %, 1 1.8 %
+/// of u_max. An assumption of calib, set per scene with `[solver] viscosity_stabilisation`.
+pub const DEFAULT_STABILISATION: Real = 1.0;
 
 /// Inputs of the correction; velocities, strain rates and viscosities of the step's start.
 pub struct DeferredInputs<'a> {
@@ -62,8 +81,9 @@ pub struct DeferredInputs<'a> {
     pub density: &'a [Real],
     /// Apparent viscosities, Pa s.
     pub viscosity: &'a [Real],
-    /// The rheology's strain rates D_i, 1/s.
-    pub strain_rate: &'a [Sym3],
+    /// The corrected velocity gradients L_i whose symmetric parts D_i the rheology read, 1/s
+    /// (`sph::strain_rate::velocity_gradients`).
+    pub velocity_gradient: &'a [Mat3],
     /// Velocities the strain rates were computed from, m/s.
     pub velocity: &'a [Vec3],
     pub smoothing_length: Real,
@@ -73,25 +93,32 @@ pub struct DeferredInputs<'a> {
     pub boundary_factor: Real,
     /// Whether walls are no-slip (they then take part in both terms; slip walls in neither).
     pub no_slip_walls: bool,
-    /// The Laplacian's share f of the balance (0 = pure stress divergence).
+    /// Coefficient f of the hourglass term a^HG (0 = none).
     pub stabilisation: Real,
 }
 
-/// (1 - f) (a^SD_i - a^L_i) per fluid particle, m/s^2 (see the module doc).
+/// a^SD_i + f a^HG_i - a^L_i per fluid particle, m/s^2 (see the module doc).
 pub fn correction(s: &DeferredInputs<'_>, out: &mut Vec<Vec3>) {
     let n = s.density.len();
     out.resize(n, Vec3::ZERO);
-    let (rho, mu, d, v) = (s.density, s.viscosity, s.strain_rate, s.velocity);
+    let (rho, mu, lg, v) = (s.density, s.viscosity, s.velocity_gradient, s.velocity);
     let (m, rho0, vol_b) = (s.mass, s.rest_density, s.boundary_volume);
     let eps = 0.01 * s.smoothing_length * s.smoothing_length;
     // 2(d+2), lattice-corrected, as in `Weiler2018::solve` (there times dt)
     let c = 10.0 * s.laplacian_correction;
     let bf = s.boundary_factor;
-    let share = 1.0 - s.stabilisation;
-    // tau_i / rho_i^2 = 2 mu_i D_i / rho_i^2
+    let f_hg = s.stabilisation;
+    // tau_i / rho_i^2 = 2 mu_i D_i / rho_i^2, D_i = sym(L_i)
     let t = |i: usize| {
-        let k = 2.0 * mu[i] / (rho[i] * rho[i]);
-        Sym3(d[i].0.map(|x| k * x))
+        let k = 2.0 * mu[i] / (rho0 * rho0); // EXPERIMENT rest density
+        Sym3(Sym3::sym_of(&lg[i]).0.map(|x| k * x))
+    };
+    let mat_vec = |l: &Mat3, x: Vec3| {
+        Vec3::new(
+            l[0][0] * x[0] + l[0][1] * x[1] + l[0][2] * x[2],
+            l[1][0] * x[0] + l[1][1] * x[1] + l[1][2] * x[2],
+            l[2][0] * x[0] + l[2][1] * x[1] + l[2][2] * x[2],
+        )
     };
     PairList::gather2(out, s.fluid, s.boundary, |i, nf, nb| {
         let ti = t(i);
@@ -106,7 +133,11 @@ pub fn correction(s: &DeferredInputs<'_>, out: &mut Vec<Vec3>) {
             // a^L_i: sum_j 10 mu_ij m gf (v_ij . x_ij) x_ij / (rho_i rho_j (|x_ij|^2 + eps))
             let kij =
                 c * 0.5 * (mu[i] + mu[j]) * m * nf.gf[k] / (rho[i] * rho[j] * (x.norm2() + eps));
-            a -= x * (kij * x.dot(v[i] - v[j]));
+            let vij = v[i] - v[j];
+            // a^HG_i: the same pair term on v_ij minus its prediction by the mean gradient,
+            // (L_i + L_j)/2 x_ij (exact for quadratic fields)
+            let resid = vij - (mat_vec(&lg[i], x) + mat_vec(&lg[j], x)) * 0.5;
+            a += x * (kij * (f_hg * x.dot(resid) - x.dot(vij)));
         }
         if s.no_slip_walls {
             for k in 0..nb.len() {
@@ -120,7 +151,7 @@ pub fn correction(s: &DeferredInputs<'_>, out: &mut Vec<Vec3>) {
                 a -= x * (kib * x.dot(v[i]));
             }
         }
-        a * share
+        a
     });
 }
 
@@ -181,7 +212,7 @@ mod tests {
         );
         // v = (z, 0, 0): D_xz = 1/2
         let v: Vec<Vec3> = x.iter().map(|p| Vec3::new(p[2], 0.0, 0.0)).collect();
-        let d = vec![Sym3([0.0, 0.0, 0.0, 0.0, 0.5, 0.0]); n];
+        let lg = vec![[[0.0, 0.0, 1.0], [0.0; 3], [0.0; 3]]; n];
         let inputs = DeferredInputs {
             fluid: &fluid,
             boundary: &boundary,
@@ -190,13 +221,13 @@ mod tests {
             rest_density: rho0,
             density: &vec![rho0; n],
             viscosity: &vec![3.0; n],
-            strain_rate: &d,
+            velocity_gradient: &lg,
             velocity: &v,
             smoothing_length: kernel.smoothing_length(),
             laplacian_correction: 1.0,
             boundary_factor: 1.0,
             no_slip_walls: true,
-            stabilisation: 0.0,
+            stabilisation: 1.0,
         };
         let mut out = Vec::new();
         correction(&inputs, &mut out);

@@ -44,6 +44,8 @@ pub(super) struct ImplicitViscosity {
     pub(super) strain_op: Vec<(Sym3, Vec3)>,
     /// The deferred correction of this step, m/s^2 (deferred stress divergence only).
     pub(super) deferred: Vec<Vec3>,
+    /// Corrected velocity gradients of this step, 1/s (deferred stress divergence only).
+    pub(super) gradient: Vec<[[Real; 3]; 3]>,
 }
 
 impl ImplicitViscosity {
@@ -69,6 +71,7 @@ impl ImplicitViscosity {
             drag: Vec::new(),
             strain_op: Vec::new(),
             deferred: Vec::new(),
+            gradient: Vec::new(),
         }
     }
 }
@@ -87,7 +90,19 @@ impl World {
                 .for_each(|(d, &x)| *d = df.distance(x, t));
         }
         let mut d_tensor = std::mem::take(&mut self.scratch_strain);
-        strain_rate::strain_rates(&strain_inputs!(self), &self.fluid.v, &mut d_tensor);
+        let deferred = match self.params.viscosity.operator {
+            ViscosityOperator::StressDivergenceDeferred { stabilisation } => Some(stabilisation),
+            _ => None,
+        };
+        if deferred.is_some() {
+            // the full gradients (the correction needs them), D_i their symmetric parts
+            let lg = &mut self.viscosity.gradient;
+            strain_rate::velocity_gradients(&strain_inputs!(self), &self.fluid.v, lg);
+            d_tensor.clear();
+            d_tensor.par_extend(lg.par_iter().map(Sym3::sym_of));
+        } else {
+            strain_rate::strain_rates(&strain_inputs!(self), &self.fluid.v, &mut d_tensor);
+        }
         let rh = self.rheology.as_ref();
         let (time, rho0) = (self.time, self.rest_density);
         let f = &mut self.fluid;
@@ -113,9 +128,7 @@ impl World {
                 *mu = rh.apparent_viscosity(&inp, st);
             });
         self.scratch_strain = d_tensor;
-        if let ViscosityOperator::StressDivergenceDeferred { stabilisation } =
-            self.params.viscosity.operator
-        {
+        if let Some(stabilisation) = deferred {
             self.deferred_correction(stabilisation);
         }
     }
@@ -131,7 +144,7 @@ impl World {
             rest_density: self.rest_density,
             density: &self.fluid.rho,
             viscosity: &self.fluid.mu,
-            strain_rate: &self.scratch_strain,
+            velocity_gradient: &self.viscosity.gradient,
             velocity: &self.fluid.v,
             smoothing_length: self.kernel.smoothing_length(),
             laplacian_correction: self.viscosity.lattice_correction,
