@@ -239,7 +239,7 @@ fn bingham_slump_leaves_no_fluid_behind_a_wall() {
 }
 
 #[test]
-#[ignore = "fails, issue 12: with the corrected strain rate the deposit stops at extent -27.4 %, station height +16.6 %, basal stress up to 4.0 tau_0 (fit 2.5 tau_0); on c81731d -31.6 %, +26.9 %, 5.2 (2.6). The viscous operator's Laplacian form is the main cause (see the module notes)"]
+#[ignore = "fails, issue 12: with the corrected strain rate the deposit stops at extent -27.4 %, station height +16.6 %, basal stress up to 4.0 tau_0 (fit 2.5 tau_0); on c81731d -31.6 %, +26.9 %, 5.2 (2.6). The viscous operator's Laplacian form is the main cause (see the module notes); with viscosity_operator = \"stress_divergence_deferred\" -16.7 %, +16.6 %, 1.99 (1.70)"]
 fn bingham_dam_break_deposit_matches_plastic_profile() {
     let t0 = std::time::Instant::now();
     let d = run_deposit(&scene("", 1.0e4, ETA_B));

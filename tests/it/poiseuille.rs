@@ -129,7 +129,10 @@ fn newtonian_poiseuille_stress_divergence() {
 /// the same tolerance.
 #[test]
 fn newtonian_poiseuille_stress_divergence_deferred() {
-    newtonian("dfsph", "viscosity_operator = \"stress_divergence_deferred\"");
+    newtonian(
+        "dfsph",
+        "viscosity_operator = \"stress_divergence_deferred\"",
+    );
 }
 
 #[test]

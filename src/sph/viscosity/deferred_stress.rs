@@ -25,8 +25,13 @@
 //! computed, and a static deposit holds several times its yield stress (issue 12). Here the
 //! force is that divergence, in the symmetric form (Eq. 2.25 [Monaghan1992] with the stress in
 //! place of the pressure; [ShaoLo2003]):
-//!   a_i^SD = sum_j m (tau_i/rho_i^2 + tau_j/rho_j^2) . grad W_ij
-//!          + sum_b rho_0 V_b (tau_i + tau_b)/rho_i^2 . grad W_ib,   tau = 2 mu sym(L),
+//!   a_i^SD = sum_j m (tau_i + tau_j)/rho_0^2 . grad W_ij
+//!          + sum_b V_b (tau_i + tau_b)/rho_0 . grad W_ib,   tau = 2 mu sym(L),
+//! with the rest density rho_0 where [Monaghan1992] has rho_i^2 and rho_j^2 (an assumption of
+//! calib: the DFSPH densities are rho_0 within 0.05 % in the bulk, but the summation density
+//! of a particle at a free surface or in a splash falls to a half or less and would multiply
+//! its viscous force by 4 or more; with rho_i^2 the 20 mm V-funnel (series 2, restraint on)
+//! diverged at t = 3.4 s, a surface particle thrown out of the domain),
 //! tau_b = boundary_factor * tau_i at no-slip walls (the wall carries the adjacent fluid's
 //! stress; an assumption of calib). Slip walls add no term: the truncated fluid sum leaves the
 //! wall traction-free and the slip drag of [`super::wall_slip`] in the implicit solve supplies
@@ -54,7 +59,22 @@
 //! at large dt mu/(rho h^2) (undamped at f = 0).
 //!
 //! Measured (2 shared cores, release, RAYON_NUM_THREADS=1; commands in the branch's commit
-//! messages): see the commit that set the default.
+//! messages; the Laplacian's figures on the same build in brackets):
+//! - plane Bingham dam break (tests/it/bingham_dam_break.rs, variant): extent -16.7 % of x_f
+//!   (-27.4 %), station height +16.6 % (+16.6 %), wall height +5.1 % (+23.7 %), basal stress
+//!   max 1.99 / fit 1.70 tau_0 (3.99 / 2.46), at rest at 2.00 s (2.00 s), 20.2 s wall (12.3 s).
+//!   With rho_i^2: -16.1 %, +9.8 %, 2.66 / 1.51; with f = 0 (and rho_i^2) -10.3 %, +11.9 %,
+//!   1.56 / 1.28, at rest only at 4.0 s, but the Poiseuille profiles fail (11 % zigzag); f =
+//!   0.03, 0.1, 0.3: -15.3 %, -16.0 %, -17.1 %. A Laplacian blend (1 - f) a^SD + f a^L
+//!   instead of the hourglass term: -18.3 % at f = 0.1. With max_dt_s = 2e-3 in place of
+//!   5e-3: -20.2 % (Laplacian -29.5 %); divergence_solver = false: -16.0 %. With
+//!   integrator = "wcsph": extent +1.7 %, station height +2.9 %, wall +17.5 %, basal max 1.62 /
+//!   fit 0.94 tau_0, at the kinetic-energy threshold only at 5.6 s (still creeping at about
+//!   1 cm/s), 1052 s wall: the DFSPH pressure path holds the rest of the extent back.
+//! - Newtonian Poiseuille (tests/it/poiseuille.rs): worst layer 2.0 % of u_max (2.7 %).
+//! - V-funnel, series 2, restraint on (`calib sim vfunnel --viscosity-operator
+//!   stress-divergence-deferred`): emptied at 11.45 s at 20 mm (7.67 s), 11.67 s at 15 mm
+//!   (8.60 s), 87 s wall at 15 mm (42 s).
 
 use crate::sph::neighbors::PairList;
 use crate::sph::{Real, Sym3, Vec3};
@@ -110,7 +130,7 @@ pub fn correction(s: &DeferredInputs<'_>, out: &mut Vec<Vec3>) {
     let f_hg = s.stabilisation;
     // tau_i / rho_i^2 = 2 mu_i D_i / rho_i^2, D_i = sym(L_i)
     let t = |i: usize| {
-        let k = 2.0 * mu[i] / (rho0 * rho0); // EXPERIMENT rest density
+        let k = 2.0 * mu[i] / (rho0 * rho0);
         Sym3(Sym3::sym_of(&lg[i]).0.map(|x| k * x))
     };
     let mat_vec = |l: &Mat3, x: Vec3| {
@@ -144,7 +164,7 @@ pub fn correction(s: &DeferredInputs<'_>, out: &mut Vec<Vec3>) {
                 let b = nb.j[k] as usize;
                 let x = nb.x[k];
                 let gw = x * nb.gf[k];
-                // m_b (tau_i + tau_b)/rho_i^2, tau_b = bf tau_i, m_b = rho_0 V_b
+                // V_b (tau_i + tau_b)/rho_0 = rho_0 V_b (tau_i + tau_b)/rho_0^2, tau_b = bf tau_i
                 a += ti.mul_vec(gw) * ((1.0 + bf) * rho0 * vol_b[b]);
                 // the Laplacian's mirrored wall term (v_i - v_b = 2 v_i, mu_b = bf mu_i)
                 let kib = c * 2.0 * bf * mu[i] * vol_b[b] * nb.gf[k] / (rho[i] * (x.norm2() + eps));
