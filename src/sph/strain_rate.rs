@@ -103,7 +103,7 @@ fn wall_extrapolation(depth_b: &[Real], b: usize, di: Real) -> Real {
 /// [Morris1997]: J. P. Morris, P. J. Fox, Y. Zhu, Modeling low Reynolds number
 /// incompressible flows using SPH, J. Comput. Phys. 136 (1997) 214-226.
 pub fn strain_rates(s: &StrainInputs<'_>, v: &[Vec3], out: &mut Vec<Sym3>) {
-    gradients(s, v, out, |l| Sym3::sym_of(l));
+    gradients(s, v, out, Sym3::sym_of);
 }
 
 /// The corrected velocity gradients L_i themselves (of which [`strain_rates`] gives the
