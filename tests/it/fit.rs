@@ -318,9 +318,9 @@ fn unwritable_folders_and_a_missing_header_mix_fail_before_any_simulation() {
 
 /// The multilevel fit (issue 14), cheaply at one level (coarse = fine = 20 mm): data simulated
 /// at d_sigma = gamma_f b - gamma_f^2 a = 327 Pa (series 2's Table 2 value) with the vertex
-/// b / (2 a gamma_f) = 1, the whole outflow; the fit searches d_sigma alone (the shape held at
-/// 1) and must recover it within 2 of its standard errors and within 15 % (issue 12's figure
-/// for the shipped fit); a second run reads every simulation from the cache and gives the
+/// b / (2 a gamma_f) = 1, the whole outflow; the fit searches d_sigma alone (the shape held
+/// at one) and must recover it within 2 of its standard errors and within 15 % (issue 12's
+/// figure for the shipped fit); a second run reads every simulation from the cache and gives the
 /// same bits. (Over the first 3 s only, at d_sigma = 200 Pa, it returned 86 +- 19 Pa: at
 /// 20 mm the early curve hardly depends on the restraint and its jitter dominates.)
 #[test]
