@@ -12,21 +12,33 @@ const TRUE_PA: [f64; 2] = [1500.0, 900.0];
 
 /// Data of the series 2 mix simulated at (a, b) = TRUE_PA, sampled every 0.1 s.
 fn recovery_data(dir: &std::path::Path) -> std::path::PathBuf {
+    simulated_data(dir, "recovery", TRUE_PA, END_S, DX_M)
+}
+
+/// Data of the series 2 mix simulated at (a, b) = `pa` to `end` s at spacing `dx`, sampled
+/// every 0.1 s, written as `dir/NAME.csv`.
+fn simulated_data(
+    dir: &std::path::Path,
+    name: &str,
+    pa: [f64; 2],
+    end: f64,
+    dx: f64,
+) -> std::path::PathBuf {
     let mut mix = MixBook::shipped().get("series2").unwrap();
-    mix.mix.restraint.a_pa = TRUE_PA[0];
-    mix.mix.restraint.b_pa = TRUE_PA[1];
+    mix.mix.restraint.a_pa = pa[0];
+    mix.mix.restraint.b_pa = pa[1];
     let mut test = TestSpec::preset("jsce").unwrap();
     if let TestSpec::Vfunnel(v) = &mut test {
-        v.end_time_s = END_S;
+        v.end_time_s = end;
     }
-    let o = ConcreteCase::new(test, mix, true, DX_M)
+    let o = ConcreteCase::new(test, mix, true, dx)
         .run(Hooks::default())
         .expect("data simulation");
-    let mut text = String::from("# mix: series2\n# source: recovery test\ntime_s,mass_kg\n");
+    let mut text = format!("# mix: series2\n# source: {name} test\ntime_s,mass_kg\n");
     for (t, m) in o.time_s.iter().zip(&o.outflow_mass_kg) {
         text.push_str(&format!("{t},{m}\n"));
     }
-    let p = dir.join("recovery.csv");
+    let p = dir.join(format!("{name}.csv"));
     std::fs::write(&p, text).unwrap();
     p
 }
@@ -330,23 +342,14 @@ fn multilevel_fit_recovers_d_sigma_at_one_level() {
     let (d_true, gamma_f, dx, end) = (327.25, 0.55, 0.02, 9.0);
     let truth = multilevel::to_pa(d_true, 1.0, gamma_f);
     let dir = tempfile::tempdir().unwrap();
-    let mut mix = MixBook::shipped().get("series2").unwrap();
-    assert_eq!(mix.mix.restraint.strain_limit, gamma_f);
-    mix.mix.restraint.a_pa = truth[0];
-    mix.mix.restraint.b_pa = truth[1];
-    let mut test = TestSpec::preset("jsce").unwrap();
-    if let TestSpec::Vfunnel(v) = &mut test {
-        v.end_time_s = end;
-    }
-    let o = ConcreteCase::new(test, mix, true, dx)
-        .run(Hooks::default())
-        .expect("data simulation");
-    let mut text = String::from("# mix: series2\n# source: multilevel test\ntime_s,mass_kg\n");
-    for (t, m) in o.time_s.iter().zip(&o.outflow_mass_kg) {
-        text.push_str(&format!("{t},{m}\n"));
-    }
-    let p = dir.path().join("ml.csv");
-    std::fs::write(&p, text).unwrap();
+    let strain_limit = MixBook::shipped()
+        .get("series2")
+        .unwrap()
+        .mix
+        .restraint
+        .strain_limit;
+    assert_eq!(strain_limit, gamma_f);
+    let p = simulated_data(dir.path(), "multilevel", truth, end, dx);
     let data = Series::load(&p).unwrap();
     let mix = MixBook::shipped().get("series2").unwrap();
     let mut job = FitJob::new(data, mix, dir.path().join("cache"));
