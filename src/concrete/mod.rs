@@ -6,9 +6,11 @@
 //! `[wall_slip]` table.
 
 pub mod case;
+pub mod files;
 pub mod geometry;
 pub mod lbox;
 pub mod mix;
+pub mod request;
 pub mod vfunnel;
 
 pub use case::{interp, ConcreteCase, ConcreteError, DeltaN, Material, Outcome, TimeCurve};

@@ -1,0 +1,121 @@
+//! The files of one concrete run beside the scene run's own ([`crate::output::run`]):
+//! outflow.csv and outflow_0.5s.csv (V-funnel) or lbox.csv, case.json, and for a b/nb pair
+//! delta_n.csv; each written atomically.
+
+use super::case::{ConcreteCase, DeltaN, Outcome};
+use crate::output::write_atomic;
+use crate::sph::Real;
+use std::io;
+use std::path::Path;
+
+fn csv_bytes(w: csv::Writer<Vec<u8>>) -> io::Result<Vec<u8>> {
+    w.into_inner().map_err(|e| io::Error::other(e.to_string()))
+}
+
+/// Writes the test's tables and case.json (the case, its key and the outcome) into `out`.
+pub fn write_outcome(case: &ConcreteCase, o: &Outcome, out: &Path) -> io::Result<()> {
+    match o.test.as_str() {
+        "vfunnel" => write_vfunnel(o, out)?,
+        _ => write_lbox(o, out)?,
+    }
+    let summary = serde_json::json!({ "case": case, "case_key": case.key(), "outcome": o });
+    write_atomic(
+        &out.join("case.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )
+}
+
+/// outflow.csv (every output time) and outflow_0.5s.csv (the paper's 0.5 s weighing).
+fn write_vfunnel(o: &Outcome, out: &Path) -> io::Result<()> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(["time [s]", "outflow mass [kg]", "outflow fraction [-]"])?;
+    for (t, m) in o.time_s.iter().zip(&o.outflow_mass_kg) {
+        w.write_record([
+            t.to_string(),
+            m.to_string(),
+            (m / o.fill_mass_kg).to_string(),
+        ])?;
+    }
+    write_atomic(&out.join("outflow.csv"), &csv_bytes(w)?)?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(["time [s]", "outflow mass [kg]"])?;
+    let end = o.time_s.last().copied().unwrap_or(0.0);
+    let mut k = 0;
+    loop {
+        // up to the first weighing at or after the end (a finished funnel stays empty)
+        let t = 0.5 * k as Real;
+        w.write_record([t.to_string(), o.at(&o.outflow_mass_kg, t).to_string()])?;
+        if t >= end - 1e-9 {
+            break;
+        }
+        k += 1;
+    }
+    write_atomic(&out.join("outflow_0.5s.csv"), &csv_bytes(w)?)
+}
+
+/// lbox.csv: N_pass, the front and the particles stopped behind the bars.
+fn write_lbox(o: &Outcome, out: &Path) -> io::Result<()> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "time [s]",
+        "n_pass [particles]",
+        "front [m]",
+        "stopped behind bars [particles]",
+    ])?;
+    for k in 0..o.time_s.len() {
+        w.write_record([
+            o.time_s[k].to_string(),
+            o.n_pass[k].to_string(),
+            o.front_m[k].to_string(),
+            o.stopped[k].to_string(),
+        ])?;
+    }
+    write_atomic(&out.join("lbox.csv"), &csv_bytes(w)?)
+}
+
+/// The V-funnel's line: its outflow time, or how much was out when it stopped.
+pub fn vfunnel_summary(o: &Outcome) -> String {
+    match o.outflow_time_s {
+        Some(t) => format!("V-funnel outflow time {t:.2} s ({:.2} kg)", o.fill_mass_kg),
+        None => format!(
+            "V-funnel did not empty: {:.2} of {:.2} kg out at t = {:.2} s ({})",
+            o.outflow_mass_kg.last().copied().unwrap_or(0.0),
+            o.fill_mass_kg,
+            o.time_s.last().copied().unwrap_or(0.0),
+            o.stop
+        ),
+    }
+}
+
+/// Writes `path` (delta_n.csv: time, N_pass nb and b, Delta N) and returns the line that
+/// says its largest value, when, and its last.
+pub fn write_delta_n(d: &DeltaN, path: &Path) -> io::Result<String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "time [s]",
+        "n_pass_nb [particles]",
+        "n_pass_b [particles]",
+        "delta_n [particles]",
+    ])?;
+    let values = d.values();
+    let mut max = (0.0, 0.0);
+    for (k, &dk) in values.iter().enumerate() {
+        if dk > max.0 {
+            max = (dk, d.time_s[k]);
+        }
+        w.write_record([
+            d.time_s[k].to_string(),
+            d.n_pass_nb[k].to_string(),
+            d.n_pass_b[k].to_string(),
+            dk.to_string(),
+        ])?;
+    }
+    write_atomic(path, &csv_bytes(w)?)?;
+    Ok(format!(
+        "delta N: max {} at t = {:.1} s, final {} -> {}",
+        max.0,
+        max.1,
+        values.last().copied().unwrap_or(Real::NAN),
+        path.display()
+    ))
+}
