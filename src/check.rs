@@ -1,12 +1,13 @@
 //! The range checks of input values (files, keys, options), one error shape for all:
-//! `KEY = VALUE: expected WHAT`. Each layer wraps [`BadValue`] into its own error with the
-//! file or table it knows (`SceneError`, `GeometryError`, `MixError`).
+//! `KEY = VALUE: expected WHAT` (a command-line option: `--KEY VALUE: expected WHAT`). Each
+//! layer wraps [`BadValue`] into its own error with the file or table it knows (`SceneError`,
+//! `GeometryError`, `MixError`).
 
 use crate::sph::Real;
 
 /// A value outside its range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{key} = {value}: expected {expected}")]
+#[error("{key}{}{value}: expected {expected}", if *.option { " " } else { " = " })]
 pub struct BadValue {
     /// The key (or option) at fault, e.g. `solid[2].radius_m`.
     pub key: String,
@@ -14,6 +15,34 @@ pub struct BadValue {
     pub value: String,
     /// What was expected, e.g. `a finite value > 0`.
     pub expected: String,
+    /// A command-line option (`--dx -1`) rather than a key (`dx_m = -1`).
+    pub option: bool,
+}
+
+impl BadValue {
+    /// The same, said of a command-line option: `--dx -1: expected ...`.
+    pub fn option(self) -> BadValue {
+        BadValue {
+            option: true,
+            ..self
+        }
+    }
+
+    /// The same with the unit after what was expected: `expected a finite value > 0 (m)`.
+    pub fn unit(self, unit: &str) -> BadValue {
+        BadValue {
+            expected: format!("{} ({unit})", self.expected),
+            ..self
+        }
+    }
+
+    /// The same in other words for what was expected (e.g. `a finite spacing > 0 (m)`).
+    pub fn expecting(self, expected: &str) -> BadValue {
+        BadValue {
+            expected: expected.to_string(),
+            ..self
+        }
+    }
 }
 
 fn check(key: &str, v: Real, ok: bool, expected: &str) -> Result<Real, BadValue> {
@@ -24,8 +53,19 @@ fn check(key: &str, v: Real, ok: bool, expected: &str) -> Result<Real, BadValue>
             key: key.to_string(),
             value: v.to_string(),
             expected: expected.to_string(),
+            option: false,
         })
     }
+}
+
+/// `v` finite and > `min`.
+pub fn greater_than(key: &str, v: Real, min: Real) -> Result<Real, BadValue> {
+    check(
+        key,
+        v,
+        v.is_finite() && v > min,
+        &format!("a finite value > {min}"),
+    )
 }
 
 /// `v` finite and > 0.
@@ -59,5 +99,13 @@ mod tests {
         );
         assert!(finite("t", Real::NAN).is_err());
         assert_eq!(positive("x", 2.0), Ok(2.0));
+        assert_eq!(
+            greater_than("--vertex", 0.4, 0.5)
+                .unwrap_err()
+                .option()
+                .unit("b / (2 a gamma_f)")
+                .to_string(),
+            "--vertex 0.4: expected a finite value > 0.5 (b / (2 a gamma_f))"
+        );
     }
 }

@@ -15,6 +15,7 @@ pub mod data;
 pub mod multilevel;
 pub mod objective;
 pub mod output;
+pub mod request;
 pub mod uncertainty;
 
 pub use cache::SimCache;
@@ -52,6 +53,20 @@ pub enum FitError {
     /// A simulation that a job needs (not one the optimiser may penalise) diverged.
     #[error("diverged: {0}")]
     Diverged(String),
+}
+
+impl FitError {
+    /// Whether the fit failed on its input (the data, the job, the case's geometry or scene)
+    /// rather than on the way.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            FitError::Data(_)
+                | FitError::BadJob(_)
+                | FitError::Case(ConcreteError::Geometry(_))
+                | FitError::Case(ConcreteError::Case(crate::case::CaseError::Scene(_)))
+        )
+    }
 }
 
 /// The optimiser.

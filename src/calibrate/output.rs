@@ -72,3 +72,55 @@ pub fn plot(report: &FitReport, c: &FitCurves) -> Result<String, String> {
         ("SPH, no restraint", curve(&c.no_restraint)),
     ))
 }
+
+/// What `calib fit` prints when done: the answer, the levels of a multilevel fit, the
+/// uncertainty (or why there is none) and the output folder; `wall_s` is the fit's time.
+pub fn summary(name: &str, report: &FitReport, wall_s: f64, out: &Path) -> String {
+    let mut s = format!(
+        "fit {}: a = {:.1} Pa, b = {:.1} Pa, RMS {:.4} kg; {} iterations, {} evaluations, \
+         {} simulations run ({} from the cache), {:.1} s wall ({})\n",
+        name,
+        report.a_pa,
+        report.b_pa,
+        report.cost_kg,
+        report.iterations,
+        report.evaluations,
+        report.simulations_run,
+        report.simulations_cached,
+        wall_s,
+        report.termination
+    );
+    if let Some(m) = &report.multilevel {
+        s += &format!("{}\n", m.verdict);
+        for l in &m.levels {
+            s += &format!(
+                "  {}: {} points, {} simulations run, d_sigma {:.1} Pa, RMS {:.4} kg\n",
+                l.name,
+                l.points.len(),
+                l.simulations_run,
+                l.d_sigma_pa,
+                l.cost_kg
+            );
+        }
+        s += &format!(
+            "  residual sd {:.4} kg; slope from {}\n",
+            m.residual_sd_kg, m.slope_from
+        );
+    }
+    match (&report.uncertainty, &report.uncertainty_error) {
+        (Some(u), _) => {
+            s += &format!("{}\n", u.verdict);
+            s += &format!(
+                "residual sd {:.4} kg, set by {} (the simulation's jitter: {})\n",
+                u.residual_sd_kg,
+                u.residual_sd_from,
+                u.jitter_sd_kg
+                    .map_or_else(|| "not measured".into(), |j| format!("{j:.4} kg"))
+            );
+        }
+        (None, Some(m)) => s += &format!("no uncertainty: {m}\n"),
+        _ => {}
+    }
+    s += &format!("-> {}\n", out.display());
+    s
+}
