@@ -102,41 +102,7 @@ fn job_from_args(a: &ConvergeArgs) -> anyhow::Result<(ConvergeJob, PathBuf)> {
             )));
         }
         let study = Study::load(&a.test)?;
-        let k = match (a.case, study.cases.len()) {
-            (Some(k), n) if k < n => k,
-            (Some(k), n) => {
-                return Err(bad(format!(
-                    "--case {k}: {} has {n} case(s), 0 to {}",
-                    a.test.display(),
-                    n.saturating_sub(1)
-                )))
-            }
-            (None, 1) => 0,
-            (None, n) => {
-                return Err(bad(format!(
-                    "{}: {n} cases: choose one with --case K (0 to {})",
-                    a.test.display(),
-                    n.saturating_sub(1)
-                )))
-            }
-        };
-        let sc = &study.cases[k];
-        let name = match a.case {
-            Some(k) => format!("{}-{k}", study.name),
-            None => study.name.clone(),
-        };
-        let mut job = ConvergeJob::new(name, sc.case.clone(), study.restraint, a.cache.clone());
-        let mut t: Vec<f64> = study
-            .outputs
-            .delta_n_at_s
-            .iter()
-            .chain(&study.outputs.front_at_s)
-            .copied()
-            .collect();
-        t.sort_by(f64::total_cmp);
-        t.dedup();
-        job.times_s = (!t.is_empty()).then_some(t);
-        job
+        ConvergeJob::of_study(&study, &a.test, a.case, a.cache.clone()).map_err(|e| bad(e.to_string()))?
     };
     job.ladder_m = ladder;
     if times.is_some() {

@@ -27,22 +27,23 @@
 
 pub mod gci;
 pub mod output;
+mod job;
 mod qoi;
 
 use qoi::*;
 pub use qoi::{default_times, quantities, Rung};
 
 pub use gci::{analyse, Analysis, Verdict};
+pub use job::{check_ladder, check_times, ConvergeJob};
 
 use crate::calibrate::cache::{Run, SimCache};
 use crate::case::Hooks;
 use crate::concrete::{
-    ConcreteCase, ConcreteError, NamedMix, Outcome, TestSpec, PAPER_LBOX_PARTICLES,
+    ConcreteCase, ConcreteError, Outcome, PAPER_LBOX_PARTICLES,
 };
 use crate::sph::Real;
 use crate::study::RestraintMode;
 use serde::{Deserialize, Serialize};
-use std::path::PathBuf;
 use std::time::Instant;
 
 /// The default ladder, m: 20, 15 and 10 mm (issue 12).
@@ -59,140 +60,6 @@ pub enum ConvergeError {
     Case(#[from] ConcreteError),
     #[error("simulation cache: {0}")]
     Cache(#[from] std::io::Error),
-}
-
-/// One convergence study, fully resolved.
-#[derive(Clone, Debug)]
-pub struct ConvergeJob {
-    /// Names the output folder (results/converge-NAME).
-    pub name: String,
-    /// The case; its `dx_m` and `restraint` are replaced by each run's.
-    pub case: ConcreteCase,
-    /// Which runs each spacing has (b, nb or both; both adds Delta N on the L-box).
-    pub restraint: RestraintMode,
-    /// Particle spacings, m, any order (run coarsest first).
-    pub ladder_m: Vec<Real>,
-    /// QoI times, s after the gate opens (default every [`EVERY_S`] to the shortest run's
-    /// end).
-    pub times_s: Option<Vec<Real>>,
-    pub cache_dir: PathBuf,
-}
-
-/// Checks a ladder: at least two spacings, each finite and > 0, no two equal.
-pub fn check_ladder(ladder_m: &[Real]) -> Result<(), String> {
-    if ladder_m.len() < 2 {
-        return Err(format!(
-            "{} spacing(s): a ladder needs at least two (three for an order)",
-            ladder_m.len()
-        ));
-    }
-    for (k, &h) in ladder_m.iter().enumerate() {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(format!("dx = {h}: expected a finite spacing > 0 (m)"));
-        }
-        if ladder_m[..k]
-            .iter()
-            .any(|&g| (g - h).abs() <= 1e-9 * g.max(h))
-        {
-            return Err(format!(
-                "dx = {h} m appears twice: the spacings must differ"
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// Checks QoI times: at least one, each finite and > 0, no two equal.
-pub fn check_times(times_s: &[Real]) -> Result<(), String> {
-    if times_s.is_empty() {
-        return Err("no times given".into());
-    }
-    for (k, &t) in times_s.iter().enumerate() {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(format!(
-                "t = {t}: expected a finite time > 0 (s after the opening)"
-            ));
-        }
-        if times_s[..k].contains(&t) {
-            return Err(format!("t = {t} s appears twice"));
-        }
-    }
-    Ok(())
-}
-
-impl ConvergeJob {
-    /// A job on the default ladder.
-    pub fn new(
-        name: impl Into<String>,
-        case: ConcreteCase,
-        restraint: RestraintMode,
-        cache_dir: impl Into<PathBuf>,
-    ) -> ConvergeJob {
-        ConvergeJob {
-            name: name.into(),
-            case,
-            restraint,
-            ladder_m: LADDER_M.to_vec(),
-            times_s: None,
-            cache_dir: cache_dir.into(),
-        }
-    }
-
-    /// The V-funnel (JSCE preset) of `mix` with the restraint on (its a, b), on `ladder_m`,
-    /// simulated to `end_time_s` (default: the preset's, which stops once the funnel is empty).
-    pub fn vfunnel(
-        mix: NamedMix,
-        ladder_m: Vec<Real>,
-        end_time_s: Option<Real>,
-        cache_dir: impl Into<PathBuf>,
-    ) -> ConvergeJob {
-        let mut test = TestSpec::preset("jsce").expect("shipped preset");
-        if let (TestSpec::Vfunnel(v), Some(t)) = (&mut test, end_time_s) {
-            v.end_time_s = t;
-        }
-        let dx = ladder_m.first().copied().unwrap_or(LADDER_M[0]);
-        let name = format!("vfunnel-{}-b", mix.name);
-        let mut job = ConvergeJob::new(
-            name,
-            ConcreteCase::new(test, mix, true, dx),
-            RestraintMode::On,
-            cache_dir,
-        );
-        job.ladder_m = ladder_m;
-        job
-    }
-
-    /// The spacings, coarsest first.
-    pub fn spacings(&self) -> Vec<Real> {
-        let mut l = self.ladder_m.clone();
-        l.sort_by(|a, b| b.total_cmp(a));
-        l
-    }
-
-    /// The runs in run order: coarsest spacing first, b before nb.
-    pub fn cases(&self) -> Vec<ConcreteCase> {
-        let mut out = Vec::new();
-        for dx in self.spacings() {
-            for &r in self.restraint.runs() {
-                let mut c = self.case.with_restraint(r);
-                c.dx_m = dx;
-                out.push(c);
-            }
-        }
-        out
-    }
-
-    /// Checks the ladder, the times and every run's scene (nothing is simulated).
-    pub fn validate(&self) -> Result<(), ConvergeError> {
-        check_ladder(&self.ladder_m).map_err(|e| ConvergeError::BadJob(format!("ladder: {e}")))?;
-        if let Some(t) = &self.times_s {
-            check_times(t).map_err(|e| ConvergeError::BadJob(format!("times: {e}")))?;
-        }
-        for c in self.cases() {
-            c.scene()?;
-        }
-        Ok(())
-    }
 }
 
 /// Progress of a ladder.
