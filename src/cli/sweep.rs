@@ -2,7 +2,7 @@
 
 use super::Failure;
 use crate::study::Study;
-use crate::sweep::batch::{self, BatchJob, BatchKind};
+use crate::sweep::batch::{self, BatchJob, BatchKind, BatchOptions};
 use crate::sweep::{self, Event, Parallelism, SweepJob};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
@@ -175,64 +175,23 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn abs(p: &std::path::Path) -> anyhow::Result<PathBuf> {
-    Ok(if p.is_absolute() {
-        p.to_path_buf()
-    } else {
-        std::env::current_dir()?.join(p)
-    })
-}
-
 /// `--emit slurm|parallel`: writes the batch scripts under OUT/batch/ and prints how to submit.
 fn emit(kind: EmitArg, a: SweepArgs) -> anyhow::Result<ExitCode> {
     let n = a.array_size;
-    if n == 0 {
-        return Err(Failure::BadInput("--array-size 0: expected at least 1".into()).into());
-    }
-    if a.shard.is_some() {
-        return Err(
-            Failure::BadInput("--emit writes the shards itself: drop --shard".into()).into(),
-        );
-    }
-    if a.cpus_per_task == 0 {
-        return Err(Failure::BadInput("--cpus-per-task 0: expected at least 1".into()).into());
-    }
-    for (k, v) in [("--partition", &a.partition), ("--time", &a.time)] {
-        if let Some(v) = v {
-            if v.is_empty()
-                || v.chars()
-                    .any(|c| c.is_whitespace() || c == '\'' || c == '"')
-            {
-                return Err(Failure::BadInput(format!(
-                    "{k} {v:?}: expected a Slurm value without spaces or quotes"
-                ))
-                .into());
-            }
-        }
-    }
-    let study = Study::load(&a.study)?; // validates the study before anything is written
-    let out = abs(&a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(&study.name)))?;
-    let study_path = abs(&a.study)?;
-    let exe = std::env::current_exe()?;
-    let cwd = std::env::current_dir()?;
-    let job = BatchJob {
+    let options = BatchOptions {
         kind: match kind {
             EmitArg::Slurm => BatchKind::Slurm,
             EmitArg::Parallel => BatchKind::Parallel,
         },
-        study,
-        study_path,
-        out,
-        exe,
-        cwd,
         array_size: n,
+        shard_given: a.shard.is_some(),
         partition: a.partition,
         time: a.time,
         cpus_per_task: a.cpus_per_task,
     };
+    options.check().map_err(Failure::BadInput)?;
+    let study = Study::load(&a.study)?; // validates the study before anything is written
+    let job = BatchJob::new(options, study, &a.study, a.out.as_deref())?;
     let written = batch::write(&job)?;
     let first = written.last().expect("batch::write writes a script");
     println!("{}", first.display());

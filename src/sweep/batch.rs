@@ -33,6 +33,83 @@ pub struct BatchJob {
     pub cpus_per_task: u32,
 }
 
+/// The options of `calib sweep --emit` as given, before the study is read.
+#[derive(Clone, Debug)]
+pub struct BatchOptions {
+    pub kind: BatchKind,
+    pub array_size: u32,
+    /// Whether `--shard` was given too (the scripts write the shards themselves).
+    pub shard_given: bool,
+    pub partition: Option<String>,
+    pub time: Option<String>,
+    pub cpus_per_task: u32,
+}
+
+impl BatchOptions {
+    /// Checks the counts and the Slurm values (no spaces or quotes); the message names the
+    /// option.
+    pub fn check(&self) -> Result<(), String> {
+        if self.array_size == 0 {
+            return Err("--array-size 0: expected at least 1".into());
+        }
+        if self.shard_given {
+            return Err("--emit writes the shards itself: drop --shard".into());
+        }
+        if self.cpus_per_task == 0 {
+            return Err("--cpus-per-task 0: expected at least 1".into());
+        }
+        for (k, v) in [("--partition", &self.partition), ("--time", &self.time)] {
+            if let Some(v) = v {
+                if v.is_empty()
+                    || v.chars()
+                        .any(|c| c.is_whitespace() || c == '\'' || c == '"')
+                {
+                    return Err(format!(
+                        "{k} {v:?}: expected a Slurm value without spaces or quotes"
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn absolute(p: &Path) -> std::io::Result<PathBuf> {
+    Ok(if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        std::env::current_dir()?.join(p)
+    })
+}
+
+impl BatchJob {
+    /// The job of `options` for `study` (read from `study_file`) into `out` (default
+    /// results/STUDY), with absolute paths and this process's binary and folder.
+    pub fn new(
+        options: BatchOptions,
+        study: Study,
+        study_file: &Path,
+        out: Option<&Path>,
+    ) -> std::io::Result<BatchJob> {
+        let out = absolute(
+            &out.map(Path::to_path_buf)
+                .unwrap_or_else(|| PathBuf::from("results").join(&study.name)),
+        )?;
+        Ok(BatchJob {
+            kind: options.kind,
+            study,
+            study_path: absolute(study_file)?,
+            out,
+            exe: std::env::current_exe()?,
+            cwd: std::env::current_dir()?,
+            array_size: options.array_size,
+            partition: options.partition,
+            time: options.time,
+            cpus_per_task: options.cpus_per_task,
+        })
+    }
+}
+
 /// Shell-quotes `s` (single quotes).
 fn sq(s: &str) -> String {
     format!("'{}'", s.replace('\'', "'\\''"))
