@@ -52,9 +52,7 @@ fn bad(m: impl Into<String>) -> anyhow::Error {
 }
 
 fn read_report(p: &Path) -> anyhow::Result<Report> {
-    let text = std::fs::read(p).map_err(|e| bad(format!("{}: cannot read: {e}", p.display())))?;
-    serde_json::from_slice(&text)
-        .map_err(|e| bad(format!("{}: not a calib report.json: {e}", p.display())))
+    pipeline::read(p).map_err(|e| bad(e.to_string()))
 }
 
 pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {

@@ -85,8 +85,53 @@ impl Profile {
     }
 }
 
+/// Why a stage of the report (or writing it) failed; each the error of the layer it came from,
+/// shown as that layer shows it.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error(transparent)]
+    Data(#[from] calibrate::DataError),
+    #[error(transparent)]
+    Mix(#[from] crate::concrete::MixError),
+    #[error(transparent)]
+    Fit(#[from] calibrate::FitError),
+    #[error(transparent)]
+    Study(#[from] crate::study::StudyError),
+    #[error(transparent)]
+    Sweep(#[from] sweep::SweepError),
+    #[error(transparent)]
+    Converge(#[from] converge::ConvergeError),
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    /// A report.json that cannot be read (the message names the file).
+    #[error("{0}")]
+    Read(String),
+}
+
+/// An error and its sources, joined by ": " (a failed stage's status).
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut source = e.source();
+    while let Some(c) = source {
+        s += &format!(": {c}");
+        source = c.source();
+    }
+    s
+}
+
+/// Reads a report.json (`--compare`, `--current`).
+pub fn read(p: &Path) -> Result<Report, ReportError> {
+    let text = std::fs::read(p)
+        .map_err(|e| ReportError::Read(format!("{}: cannot read: {e}", p.display())))?;
+    serde_json::from_slice(&text).map_err(|e| {
+        ReportError::Read(format!("{}: not a calib report.json: {e}", p.display()))
+    })
+}
+
 /// Writes index.html, report.md and report.json into `out`.
-pub fn write_all(r: &Report, out: &Path) -> anyhow::Result<()> {
+pub fn write_all(r: &Report, out: &Path) -> Result<(), ReportError> {
     write_atomic(&out.join("report.json"), &serde_json::to_vec_pretty(r)?)?;
     write_atomic(&out.join("report.md"), super::markdown(r).as_bytes())?;
     write_atomic(&out.join("index.html"), super::html::render(r).as_bytes())?;
@@ -96,7 +141,7 @@ pub fn write_all(r: &Report, out: &Path) -> anyhow::Result<()> {
 fn timed<T>(
     stages: &mut Vec<Stage>,
     name: &str,
-    f: impl FnOnce() -> anyhow::Result<(T, String)>,
+    f: impl FnOnce() -> Result<(T, String), ReportError>,
 ) -> Option<T> {
     let t0 = Instant::now();
     let r = f();
@@ -114,7 +159,7 @@ fn timed<T>(
             stages.push(Stage {
                 name: name.into(),
                 wall_s,
-                status: format!("failed: {e:#}"),
+                status: format!("failed: {}", chain(&e)),
             });
             None
         }
@@ -122,7 +167,7 @@ fn timed<T>(
 }
 
 /// Runs the stages of `p` (fits, studies) with caches under `out` and checks the results.
-pub fn build(p: &Profile, out: &Path, cache: &Path, quiet: bool) -> anyhow::Result<Report> {
+pub fn build(p: &Profile, out: &Path, cache: &Path, quiet: bool) -> Result<Report, ReportError> {
     let t0 = Instant::now();
     let book = MixBook::shipped();
     let mut stages = Vec::new();
@@ -251,7 +296,7 @@ fn fit_stage(
     mix: &'static str,
     cache: &Path,
     quiet: bool,
-) -> anyhow::Result<(VfunnelSeries, String)> {
+) -> Result<(VfunnelSeries, String), ReportError> {
     let data_path = PathBuf::from(format!("data/{mix}.csv"));
     let data = Series::load(&data_path)?;
     let m = book.get(mix)?;
@@ -377,7 +422,7 @@ fn run_study(
     file: StudyFile,
     dir: &Path,
     quiet: bool,
-) -> anyhow::Result<(Vec<sweep::CaseRecord>, String)> {
+) -> Result<(Vec<sweep::CaseRecord>, String), ReportError> {
     let study = Study::from_value(file, "calib report", Path::new("."))?;
     let job = SweepJob {
         study: study.clone(),
