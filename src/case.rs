@@ -41,7 +41,20 @@ pub struct Curves {
 }
 
 impl Curves {
-    /// Mass of the initial fluid, kg.
+    /// The line a finished run of the scene `name` (its files in `out`) prints.
+    pub fn summary(&self, name: &str, out: &std::path::Path) -> String {
+        format!(
+            "{}: {} particles, {} steps, stopped by {:?} at t = {:.3} s, {:.1} s wall -> {}",
+            name,
+            self.fluid_particles,
+            self.counters.steps,
+            self.stop,
+            self.samples.last().map(|s| s.time).unwrap_or(0.0),
+            self.wall_s,
+            out.display()
+        )
+    }
+
     /// What `manifest.json` records of this run of `spec` (with `vtk_frames` frames written).
     pub fn manifest(&self, spec: &SceneSpec, vtk_frames: usize) -> crate::output::run::RunManifest {
         crate::output::run::RunManifest {

@@ -188,6 +188,21 @@ pub struct Progress {
     pub best_pa: [Real; 2],
 }
 
+impl Progress {
+    /// The progress line: level, simulations and the best point so far.
+    pub fn line(&self) -> String {
+        format!(
+            "{}: {} simulations, best d_sigma {:.1} Pa (a = {:.1} Pa, b = {:.1} Pa), RMS {:.4} kg",
+            self.level,
+            self.simulations,
+            self.best_d_sigma_pa,
+            self.best_pa[0],
+            self.best_pa[1],
+            self.best_cost_kg
+        )
+    }
+}
+
 /// Provenance of a fit.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Provenance {

@@ -144,7 +144,11 @@ impl FitRequest {
     }
 
     /// The mix: `--mix`, else the data's `# mix:` line (an error names that line).
-    fn mix(&self, book: &MixBook, data: &Series) -> Result<crate::concrete::NamedMix, RequestError> {
+    fn mix(
+        &self,
+        book: &MixBook,
+        data: &Series,
+    ) -> Result<crate::concrete::NamedMix, RequestError> {
         let mix_name = match (&self.mix, data.mix()) {
             (Some(m), _) => m.clone(),
             (None, Some(m)) => m.to_string(),

@@ -83,19 +83,7 @@ pub struct ConcreteArgs {
 impl ConcreteArgs {
     /// Whether any option was given.
     pub fn given(&self) -> bool {
-        self.mix.is_some()
-            || self.mixes.is_some()
-            || self.restraint.is_some()
-            || self.geometry.is_some()
-            || self.preset.is_some()
-            || self.columns.is_some()
-            || self.rows.is_some()
-            || self.gap.is_some()
-            || self.delta_n
-            || self.material.is_some()
-            || self.no_wall_slip
-            || self.end_time.is_some()
-            || self.viscosity_operator.is_some()
+        self.request() != CaseRequest::default()
     }
 }
 

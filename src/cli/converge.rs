@@ -5,7 +5,7 @@
 
 use super::concrete_sim::{case_from_args, ConcreteArgs, OnOff};
 use super::Failure;
-use crate::converge::{self, ConvergeError, ConvergeJob, Event, RunStatus};
+use crate::converge::{self, ConvergeError, ConvergeJob, Event};
 use crate::study::{RestraintMode, Study};
 use anyhow::Context;
 use clap::Args;
@@ -43,38 +43,16 @@ fn bad(m: impl Into<String>) -> anyhow::Error {
     Failure::BadInput(m.into()).into()
 }
 
-/// "0.02,0.015" -> [0.02, 0.015]; the message names the option.
-fn parse_list(option: &str, text: &str) -> anyhow::Result<Vec<f64>> {
-    text.split(',')
-        .map(|s| {
-            s.trim()
-                .parse::<f64>()
-                .map_err(|_| bad(format!("{option} {text}: \"{}\" is not a number", s.trim())))
-        })
-        .collect()
-}
-
-fn tag(mode: RestraintMode) -> &'static str {
-    match mode {
-        RestraintMode::On => "b",
-        RestraintMode::Off => "nb",
-        RestraintMode::Both => "both",
-    }
-}
-
 /// The job the arguments describe, and its output folder (nothing is simulated; bad input is
 /// exit code 2).
 fn job_from_args(a: &ConvergeArgs) -> anyhow::Result<(ConvergeJob, PathBuf)> {
-    let ladder = parse_list("--ladder", &a.ladder)?;
-    converge::check_ladder(&ladder).map_err(|e| bad(format!("--ladder {}: {e}", a.ladder)))?;
-    let times = match &a.times {
-        Some(t) => {
-            let v = parse_list("--times", t)?;
-            converge::check_times(&v).map_err(|e| bad(format!("--times {t}: {e}")))?;
-            Some(v)
-        }
-        None => None,
-    };
+    let ladder = converge::parse_ladder(&a.ladder).map_err(bad)?;
+    let times = a
+        .times
+        .as_deref()
+        .map(converge::parse_times)
+        .transpose()
+        .map_err(bad)?;
     let test = a.test.to_str().unwrap_or_default();
     let mut job = if super::concrete_sim::is_concrete(&a.test) {
         if a.case.is_some() {
@@ -91,8 +69,7 @@ fn job_from_args(a: &ConvergeArgs) -> anyhow::Result<(ConvergeJob, PathBuf)> {
             c.restraint = Some(OnOff::On);
         }
         let case = case_from_args(test, &c, Some(ladder[0]))?;
-        let name = format!("{test}-{}-{}", case.mix.name, tag(mode));
-        ConvergeJob::new(name, case, mode, a.cache.clone())
+        ConvergeJob::of_case(test, case, mode, a.cache.clone())
     } else {
         if a.concrete.given() {
             return Err(bad(format!(
@@ -102,7 +79,8 @@ fn job_from_args(a: &ConvergeArgs) -> anyhow::Result<(ConvergeJob, PathBuf)> {
             )));
         }
         let study = Study::load(&a.test)?;
-        ConvergeJob::of_study(&study, &a.test, a.case, a.cache.clone()).map_err(|e| bad(e.to_string()))?
+        ConvergeJob::of_study(&study, &a.test, a.case, a.cache.clone())
+            .map_err(|e| bad(e.to_string()))?
     };
     job.ladder_m = ladder;
     if times.is_some() {
@@ -142,22 +120,7 @@ pub fn run(a: ConvergeArgs) -> anyhow::Result<ExitCode> {
         Event::Step { time_s } => pb.set_position((time_s * 1000.0) as u64),
         Event::Done { index, record } => {
             if !quiet {
-                let line = format!(
-                    "run {}: dx = {} m, restraint {}: {} ({:.1} s{})",
-                    index + 1,
-                    record.dx_m,
-                    if record.restraint { "on" } else { "off" },
-                    match record.status {
-                        RunStatus::Computed => "simulated",
-                        RunStatus::Cached => "from the cache",
-                        RunStatus::Diverged => "diverged",
-                    },
-                    record.wall_s,
-                    record
-                        .fluid_particles
-                        .map_or_else(String::new, |n| format!(", {n} particles"))
-                );
-                pb.suspend(|| eprintln!("{line}"));
+                pb.suspend(|| eprintln!("{}", record.line(index)));
             }
         }
     };
@@ -180,12 +143,7 @@ pub fn run(a: ConvergeArgs) -> anyhow::Result<ExitCode> {
     let diverged = report.diverged();
     if !diverged.is_empty() {
         for r in &diverged {
-            eprintln!(
-                "dx = {} m, restraint {}: {}",
-                r.dx_m,
-                if r.restraint { "on" } else { "off" },
-                r.message.as_deref().unwrap_or("diverged")
-            );
+            eprintln!("{}", r.divergence_line());
         }
         return Ok(ExitCode::from(3));
     }

@@ -186,10 +186,7 @@ pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
         );
     }
     let (report, curves) = calibrate::fit(&job, move |p| {
-        let msg = format!(
-            "{}: {} simulations, best d_sigma {:.1} Pa (a = {:.1} Pa, b = {:.1} Pa), RMS {:.4} kg",
-            p.level, p.simulations, p.best_d_sigma_pa, p.best_pa[0], p.best_pa[1], p.best_cost_kg
-        );
+        let msg = p.line();
         if lines {
             eprintln!("{msg}");
         } else {
@@ -208,10 +205,7 @@ pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
     calibrate::output::write(&out, &report, &curves)
         .with_context(|| format!("writing {}", out.display()))?;
     if !a.quiet {
-        eprint!(
-            "{}",
-            calibrate::output::summary(&name, &report, wall, &out)
-        );
+        eprint!("{}", calibrate::output::summary(&name, &report, wall, &out));
     }
     Ok(ExitCode::SUCCESS)
 }

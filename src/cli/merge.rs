@@ -18,19 +18,8 @@ pub struct MergeJob {
 }
 
 pub fn print_report(dir: &Path, m: &MergeReport) {
-    eprintln!(
-        "tables: {} cases, {} ok, {} failed, {} missing -> {}",
-        m.cases,
-        m.ok,
-        m.failed,
-        m.missing.len(),
-        dir.join("summary.csv").display()
-    );
-    for (i, label, key) in &m.missing {
-        eprintln!(
-            "  missing: case {i} ({label}), key {}",
-            &key[..12.min(key.len())]
-        );
+    for line in m.lines(dir) {
+        eprintln!("{line}");
     }
 }
 

@@ -80,33 +80,28 @@ where
 
 /// The exit code for an error: 2 bad input, 3 diverged, 1 otherwise.
 pub fn exit_code(e: &anyhow::Error) -> ExitCode {
+    use crate::case::CaseError;
+    use crate::sph::SphError;
     for cause in e.chain() {
-        if cause.downcast_ref::<crate::scene::SceneError>().is_some()
-            || cause.downcast_ref::<Failure>().is_some()
-            || cause.downcast_ref::<crate::study::StudyError>().is_some()
+        if cause.is::<crate::scene::SceneError>()
+            || cause.is::<Failure>()
+            || cause.is::<crate::study::StudyError>()
             || matches!(
-                cause.downcast_ref::<crate::sweep::SweepError>(),
+                cause.downcast_ref(),
                 Some(crate::sweep::SweepError::NoStudy(_))
             )
+            || matches!(cause.downcast_ref(), Some(CaseError::Scene(_)))
         {
             return ExitCode::from(2);
         }
-        let sph = cause.downcast_ref::<crate::sph::SphError>().or_else(|| {
-            match cause.downcast_ref::<crate::case::CaseError>() {
-                Some(crate::case::CaseError::Sph(s)) => Some(s),
-                _ => None,
-            }
-        });
-        if matches!(
-            cause.downcast_ref::<crate::case::CaseError>(),
-            Some(crate::case::CaseError::Scene(_))
-        ) {
-            return ExitCode::from(2);
-        }
+        let sph = match cause.downcast_ref::<CaseError>() {
+            Some(CaseError::Sph(s)) => Some(s),
+            _ => cause.downcast_ref::<SphError>(),
+        };
         if let Some(s) = sph {
             return ExitCode::from(match s {
-                crate::sph::SphError::Diverged { .. } => 3,
-                crate::sph::SphError::Setup(_) => 2,
+                SphError::Diverged { .. } => 3,
+                SphError::Setup(_) => 2,
             });
         }
     }

@@ -3,7 +3,6 @@
 //! paper's claims and writes index.html, report.md and report.json.
 
 use super::Failure;
-use crate::output::write_atomic;
 use crate::report::pipeline::{self, Profile};
 use crate::report::{self, Report};
 use anyhow::Context;
@@ -52,7 +51,7 @@ fn bad(m: impl Into<String>) -> anyhow::Error {
 }
 
 fn read_report(p: &Path) -> anyhow::Result<Report> {
-    pipeline::read(p).map_err(|e| bad(e.to_string()))
+    Ok(pipeline::read(p).map_err(|e| bad(e.to_string()))?)
 }
 
 pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
@@ -82,43 +81,25 @@ pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
                 a.quiet,
             )?;
             pipeline::write_all(&r, &out)?;
-            eprintln!(
-                "report: {} of {} checks pass -> {}",
-                r.checks.iter().filter(|c| c.pass).count(),
-                r.checks.len(),
-                out.join("index.html").display()
-            );
+            eprintln!("{}", pipeline::summary(&r, &out));
             r
         }
     };
     if a.accept {
-        let bytes = serde_json::to_vec_pretty(&current)?;
-        write_atomic(&a.reference, &bytes)
+        pipeline::write_json(&current, &a.reference)
             .with_context(|| format!("writing {}", a.reference.display()))?;
         eprintln!("accepted as the reference: {}", a.reference.display());
     }
     if let Some(r) = reference {
-        if r.provenance.profile != current.provenance.profile {
-            return Err(bad(format!(
-                "{}: the reference is a {} report, the current one {}: compare like with like",
-                a.compare
-                    .as_ref()
-                    .map(|p| p.display().to_string())
-                    .unwrap_or_default(),
-                r.provenance.profile,
-                current.provenance.profile
-            )));
-        }
+        let file = a
+            .compare
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        report::comparable(&current, &r, &file).map_err(bad)?;
         let regs = report::compare(&current, &r);
         if !regs.is_empty() {
-            eprintln!(
-                "{} regression(s) against {}:",
-                regs.len(),
-                a.compare
-                    .as_ref()
-                    .map(|p| p.display().to_string())
-                    .unwrap_or_default()
-            );
+            eprintln!("{} regression(s) against {file}:", regs.len());
             for g in &regs {
                 eprintln!("  {}: {}", g.id, g.what);
             }

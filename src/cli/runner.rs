@@ -47,15 +47,6 @@ pub fn run_scene(
         steps,
         &curves.manifest(spec, frames),
     )?;
-    eprintln!(
-        "{}: {} particles, {} steps, stopped by {:?} at t = {:.3} s, {:.1} s wall -> {}",
-        spec.name,
-        curves.fluid_particles,
-        curves.counters.steps,
-        curves.stop,
-        curves.samples.last().map(|s| s.time).unwrap_or(0.0),
-        curves.wall_s,
-        out.display()
-    );
+    eprintln!("{}", curves.summary(&spec.name, out));
     Ok(curves)
 }

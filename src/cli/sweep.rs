@@ -62,26 +62,14 @@ pub enum EmitArg {
     Parallel,
 }
 
-fn parse_shard(s: &str) -> Result<(u32, u32), Failure> {
-    let bad = || {
-        Failure::BadInput(format!(
-            "--shard {s}: expected I/N with 1 <= I <= N, e.g. --shard 1/4"
-        ))
-    };
-    let (i, n) = s.split_once('/').ok_or_else(bad)?;
-    let (i, n): (u32, u32) = (
-        i.trim().parse().map_err(|_| bad())?,
-        n.trim().parse().map_err(|_| bad())?,
-    );
-    if i < 1 || n < 1 || i > n {
-        return Err(bad());
-    }
-    Ok((i, n))
-}
-
 impl SweepJob {
     pub fn from_args(a: SweepArgs) -> anyhow::Result<SweepJob> {
-        let shard = a.shard.as_deref().map(parse_shard).transpose()?;
+        let shard = a
+            .shard
+            .as_deref()
+            .map(sweep::parse_shard)
+            .transpose()
+            .map_err(Failure::BadInput)?;
         if a.threads == Some(0) {
             return Err(Failure::BadInput("--threads 0: expected at least 1".into()).into());
         }
@@ -113,58 +101,35 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
     let bar = super::progress(super::Bar::Cases, 0, !job.progress);
     let terminal = !bar.is_hidden();
     let quiet = job.quiet;
-    let on_event = |e: Event| match e {
-        Event::Start {
-            cases,
-            in_shard,
-            skipped,
-            pending,
-            threads,
-        } => {
-            bar.set_length(pending as u64);
-            bar.set_message(format!("{skipped} already done"));
-            if !quiet {
-                bar.suspend(|| {
-                    eprintln!(
-                        "sweep {}: {cases} cases{}, {skipped} finished before, {pending} to run on {threads} threads -> {}",
-                        job.study.name,
-                        job.shard
-                            .map(|(i, n)| format!(" (shard {i}/{n}: {in_shard})"))
-                            .unwrap_or_default(),
-                        job.out.display()
-                    )
-                });
+    let on_event = |e: Event| {
+        let line = job.event_line(&e);
+        let say = match e {
+            Event::Start {
+                skipped, pending, ..
+            } => {
+                bar.set_length(pending as u64);
+                bar.set_message(format!("{skipped} already done"));
+                !quiet
             }
-        }
-        Event::CaseDone {
-            index,
-            label,
-            error,
-            done,
-            pending,
-            running,
-        } => {
-            bar.set_position(done as u64);
-            bar.set_message(format!("{running} running"));
-            let line = match &error {
-                None => format!("case {} done ({label}) [{done}/{pending}]", index + 1),
-                Some(e) => format!(
-                    "case {} FAILED ({label}): {e} [{done}/{pending}]",
-                    index + 1
-                ),
-            };
-            if !quiet && (!terminal || error.is_some()) {
-                bar.suspend(|| eprintln!("{line}"));
+            Event::CaseDone {
+                error,
+                done,
+                running,
+                ..
+            } => {
+                bar.set_position(done as u64);
+                bar.set_message(format!("{running} running"));
+                !quiet && (!terminal || error.is_some())
             }
+        };
+        if say {
+            bar.suspend(|| eprintln!("{line}"));
         }
     };
     let rep = sweep::run(&job, &on_event)?;
     bar.finish_and_clear();
     // machine-readable last line (tests and scripts read it)
-    println!(
-        "sweep {}: cases {}, in shard {}, computed {}, skipped {}, failed {}, threads {}, wall {:.2} s",
-        job.study.name, rep.cases, rep.in_shard, rep.computed, rep.skipped, rep.failed, rep.threads, rep.wall_s
-    );
+    println!("{}", job.report_line(&rep));
     match &rep.merge {
         Some(m) => super::merge::print_report(&job.out, m),
         None => eprintln!(

@@ -10,7 +10,7 @@ use crate::sph::Real;
 use std::path::PathBuf;
 
 /// What the options of a concrete test say; `None` is the default of each.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct CaseRequest {
     /// Mix name in the mixes file (default series2).
     pub mix: Option<String>,
@@ -116,7 +116,10 @@ impl CaseRequest {
     fn apply_options(&self, spec: &mut TestSpec) -> Result<(), RequestError> {
         match spec {
             TestSpec::Vfunnel(VFunnelSpec { end_time_s, .. }) => {
-                if self.columns.is_some() || self.rows.is_some() || self.gap_m.is_some() || self.delta_n
+                if self.columns.is_some()
+                    || self.rows.is_some()
+                    || self.gap_m.is_some()
+                    || self.delta_n
                 {
                     return Err(bad(
                         "--columns, --rows, --gap and --delta-n apply to lbox only",

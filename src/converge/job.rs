@@ -25,6 +25,31 @@ pub struct ConvergeJob {
     pub cache_dir: PathBuf,
 }
 
+/// "0.02,0.015" -> [0.02, 0.015]; the message names the option.
+fn parse_list(option: &str, text: &str) -> Result<Vec<Real>, String> {
+    text.split(',')
+        .map(|s| {
+            s.trim()
+                .parse::<Real>()
+                .map_err(|_| format!("{option} {text}: \"{}\" is not a number", s.trim()))
+        })
+        .collect()
+}
+
+/// `--ladder 0.02,0.015,0.01`: the spacings, m, checked ([`check_ladder`]).
+pub fn parse_ladder(text: &str) -> Result<Vec<Real>, String> {
+    let ladder = parse_list("--ladder", text)?;
+    check_ladder(&ladder).map_err(|e| format!("--ladder {text}: {e}"))?;
+    Ok(ladder)
+}
+
+/// `--times 0.5,1`: the QoI times, s, checked ([`check_times`]).
+pub fn parse_times(text: &str) -> Result<Vec<Real>, String> {
+    let times = parse_list("--times", text)?;
+    check_times(&times).map_err(|e| format!("--times {text}: {e}"))?;
+    Ok(times)
+}
+
 /// Checks a ladder: at least two spacings, each finite and > 0, no two equal.
 pub fn check_ladder(ladder_m: &[Real]) -> Result<(), String> {
     if ladder_m.len() < 2 {
@@ -54,8 +79,10 @@ pub fn check_times(times_s: &[Real]) -> Result<(), String> {
         return Err("no times given".into());
     }
     for (k, &t) in times_s.iter().enumerate() {
-        check::positive("t", t)
-            .map_err(|e| e.expecting("a finite time > 0 (s after the opening)").to_string())?;
+        check::positive("t", t).map_err(|e| {
+            e.expecting("a finite time > 0 (s after the opening)")
+                .to_string()
+        })?;
         if times_s[..k].contains(&t) {
             return Err(format!("t = {t} s appears twice"));
         }
@@ -138,8 +165,18 @@ impl ConvergeJob {
     }
 }
 
-
 impl ConvergeJob {
+    /// `case` (of `test`, "vfunnel" or "lbox") with `mode`'s runs, named TEST-MIX-b|nb|both.
+    pub fn of_case(
+        test: &str,
+        case: ConcreteCase,
+        mode: RestraintMode,
+        cache_dir: impl Into<PathBuf>,
+    ) -> ConvergeJob {
+        let name = format!("{test}-{}-{}", case.mix.name, mode.tag());
+        ConvergeJob::new(name, case, mode, cache_dir)
+    }
+
     /// Case `case` of `study` (read from `file`; needed unless the study has one case), with
     /// the study's restraint and its Delta N and front times as the QoI times.
     pub fn of_study(
@@ -171,7 +208,12 @@ impl ConvergeJob {
             Some(k) => format!("{}-{k}", study.name),
             None => study.name.clone(),
         };
-        let mut job = ConvergeJob::new(name, study.cases[k].case.clone(), study.restraint, cache_dir);
+        let mut job = ConvergeJob::new(
+            name,
+            study.cases[k].case.clone(),
+            study.restraint,
+            cache_dir,
+        );
         let mut t: Vec<Real> = study
             .outputs
             .delta_n_at_s

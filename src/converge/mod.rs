@@ -26,21 +26,19 @@
 //! - Times and fronts have no floor, only the relative one ([`gci::RELATIVE_NOISE`]).
 
 pub mod gci;
-pub mod output;
 mod job;
+pub mod output;
 mod qoi;
 
 use qoi::*;
 pub use qoi::{default_times, quantities, Rung};
 
 pub use gci::{analyse, Analysis, Verdict};
-pub use job::{check_ladder, check_times, ConvergeJob};
+pub use job::{check_ladder, check_times, parse_ladder, parse_times, ConvergeJob};
 
 use crate::calibrate::cache::{Run, SimCache};
 use crate::case::Hooks;
-use crate::concrete::{
-    ConcreteCase, ConcreteError, Outcome, PAPER_LBOX_PARTICLES,
-};
+use crate::concrete::{ConcreteCase, ConcreteError, Outcome, PAPER_LBOX_PARTICLES};
 use crate::sph::Real;
 use crate::study::RestraintMode;
 use serde::{Deserialize, Serialize};
@@ -108,6 +106,36 @@ pub struct RunRecord {
     /// The divergence, where it diverged.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub message: Option<String>,
+}
+
+impl RunRecord {
+    /// The line of run `index` (0-based) when it is done: spacing, restraint, how it was got.
+    pub fn line(&self, index: usize) -> String {
+        format!(
+            "run {}: dx = {} m, restraint {}: {} ({:.1} s{})",
+            index + 1,
+            self.dx_m,
+            if self.restraint { "on" } else { "off" },
+            match self.status {
+                RunStatus::Computed => "simulated",
+                RunStatus::Cached => "from the cache",
+                RunStatus::Diverged => "diverged",
+            },
+            self.wall_s,
+            self.fluid_particles
+                .map_or_else(String::new, |n| format!(", {n} particles"))
+        )
+    }
+
+    /// The line of a diverged run: spacing, restraint and the divergence.
+    pub fn divergence_line(&self) -> String {
+        format!(
+            "dx = {} m, restraint {}: {}",
+            self.dx_m,
+            if self.restraint { "on" } else { "off" },
+            self.message.as_deref().unwrap_or("diverged")
+        )
+    }
 }
 
 /// One QoI's value at one spacing (None: the run diverged or the quantity does not exist).

@@ -139,6 +139,22 @@ pub struct Regression {
     pub what: String,
 }
 
+/// Whether two reports can be compared: the same profile (the message names `reference_file`).
+pub fn comparable(
+    current: &Report,
+    reference: &Report,
+    reference_file: &str,
+) -> Result<(), String> {
+    if reference.provenance.profile != current.provenance.profile {
+        return Err(format!(
+            "{reference_file}: the reference is a {} report, the current one {}: compare like \
+             with like",
+            reference.provenance.profile, current.provenance.profile
+        ));
+    }
+    Ok(())
+}
+
 /// Checks that passed in `reference` and fail now, checks that disappeared or lost their
 /// value, and measured values that moved by more than the check's drift.
 pub fn compare(current: &Report, reference: &Report) -> Vec<Regression> {

@@ -125,14 +125,28 @@ fn chain(e: &dyn std::error::Error) -> String {
 pub fn read(p: &Path) -> Result<Report, ReportError> {
     let text = std::fs::read(p)
         .map_err(|e| ReportError::Read(format!("{}: cannot read: {e}", p.display())))?;
-    serde_json::from_slice(&text).map_err(|e| {
-        ReportError::Read(format!("{}: not a calib report.json: {e}", p.display()))
-    })
+    serde_json::from_slice(&text)
+        .map_err(|e| ReportError::Read(format!("{}: not a calib report.json: {e}", p.display())))
+}
+
+/// Writes `r` as JSON to `path` (report.json, or the accepted reference).
+pub fn write_json(r: &Report, path: &Path) -> Result<(), ReportError> {
+    Ok(write_atomic(path, &serde_json::to_vec_pretty(r)?)?)
+}
+
+/// The line a written report prints: how many checks pass, and where it is.
+pub fn summary(r: &Report, out: &Path) -> String {
+    format!(
+        "report: {} of {} checks pass -> {}",
+        r.checks.iter().filter(|c| c.pass).count(),
+        r.checks.len(),
+        out.join("index.html").display()
+    )
 }
 
 /// Writes index.html, report.md and report.json into `out`.
 pub fn write_all(r: &Report, out: &Path) -> Result<(), ReportError> {
-    write_atomic(&out.join("report.json"), &serde_json::to_vec_pretty(r)?)?;
+    write_json(r, &out.join("report.json"))?;
     write_atomic(&out.join("report.md"), super::markdown(r).as_bytes())?;
     write_atomic(&out.join("index.html"), super::html::render(r).as_bytes())?;
     Ok(())

@@ -46,6 +46,15 @@ impl RestraintMode {
             RestraintMode::Off => &[false],
         }
     }
+
+    /// The paper's name of the runs: b, nb, or both.
+    pub fn tag(self) -> &'static str {
+        match self {
+            RestraintMode::On => "b",
+            RestraintMode::Off => "nb",
+            RestraintMode::Both => "both",
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]

@@ -21,6 +21,27 @@ pub struct MergeReport {
     pub missing: Vec<(usize, String, String)>,
 }
 
+impl MergeReport {
+    /// What a merge into `dir` says: the counts and the table, then a line a missing case.
+    pub fn lines(&self, dir: &Path) -> Vec<String> {
+        let mut out = vec![format!(
+            "tables: {} cases, {} ok, {} failed, {} missing -> {}",
+            self.cases,
+            self.ok,
+            self.failed,
+            self.missing.len(),
+            dir.join("summary.csv").display()
+        )];
+        for (i, label, key) in &self.missing {
+            out.push(format!(
+                "  missing: case {i} ({label}), key {}",
+                &key[..12.min(key.len())]
+            ));
+        }
+        out
+    }
+}
+
 /// Assembles the tables of the results folder `dir` from its study.json and case files.
 pub fn merge(dir: &Path) -> Result<MergeReport, SweepError> {
     let study = read_study(dir)?;
