@@ -318,213 +318,46 @@ pub fn analyse(obj: &Objective<'_>, p: [Real; 2]) -> Result<Uncertainty, FitErro
     };
     // where a combination is determined, the valley decides its direction and whether the
     // other is determined too
-    let mut identifiable = identifiable;
-    let (mut se_a, mut se_b, mut corr, mut cov) = (se_a, se_b, corr, cov);
     let stations = match identifiable {
         Identifiability::Neither => None,
         _ => trace_valley(obj, p, v1)?,
     };
-    let valley = stations.map(|st| {
-        let (first, last) = (&st[0].0, &st[st.len() - 1].0);
-        let direction = normalise([
-            last.point[0] - first.point[0],
-            last.point[1] - first.point[1],
-        ]);
-        let w = canonical([-direction[1], direction[0]]);
-        let centre = st.iter().find(|(s, _)| s.along == 0.0).map(|(s, _)| s);
-        let bend = centre.filter(|_| st.len() == 3).map(|c| {
-            let d = [c.point[0] - first.point[0], c.point[1] - first.point[1]];
-            (d[0] * direction[1] - d[1] * direction[0]).abs()
-        });
-        // significance of the rise at each outer station over the optimum's
-        let rises = match centre {
-            Some(c) if st.len() == 3 => {
-                st.iter()
-                    .filter(|(s, _)| s.along != 0.0)
-                    .all(|(s, _)| match (s.ssr_se, c.ssr_se) {
-                        (Some(e1), Some(e0)) => {
-                            s.ssr - c.ssr > CHI2_1_95 * s2 + 2.0 * (e1 * e1 + e0 * e0).sqrt()
-                        }
-                        _ => false,
-                    })
-            }
-            _ => false,
-        };
-        // curvature of the profile through the three stations: SSR = .. + k d^2
-        let se_along = if rises {
-            let pts: Vec<(Real, Real)> = st.iter().map(|(s, _)| (s.along, s.ssr)).collect();
-            let scale = pts.iter().map(|x| x.0.abs()).fold(0.0, Real::max);
-            Parabola::fit(&pts, scale)
-                .filter(|f| f.c[2] > 0.0)
-                .map(|f| (s2 / f.c[2]).sqrt())
-        } else {
-            None
-        };
-        let cosang = (w[0] * v1[0] + w[1] * v1[1]).abs().min(1.0);
-        // the strain-limit combination, and whether the traced valley rejects it
-        let gf = obj.base.mix.mix.restraint.strain_limit;
-        let wf = normalise([-gf * gf, gf]);
-        let angle = (w[0] * wf[1] - w[1] * wf[0]).clamp(-1.0, 1.0).asin();
-        let outer: Vec<&Station> = st
-            .iter()
-            .map(|(s, _)| s)
-            .filter(|s| s.along != 0.0)
-            .collect();
-        let chord_se = match outer.as_slice() {
-            [s1, s2] => s1
-                .across_se
-                .zip(s2.across_se)
-                .map(|(e1, e2)| (e1 * e1 + e2 * e2).sqrt() / (s2.along - s1.along).abs()),
-            _ => None,
-        };
-        // the default; the valley overrules it only where its chord is measurably different
-        let uses_strain_limit = chord_se.is_none_or(|e| angle.abs() <= Z_95 * e);
-        let w = if uses_strain_limit { wf } else { w };
-        let mut scan_pa = Vec::new();
-        let mut scan_cost_kg = Vec::new();
-        for (_, sc) in &st {
-            for (x, c) in sc {
-                scan_pa.push(*x);
-                scan_cost_kg.push(*c);
-            }
-        }
-        (
-            w,
-            Valley {
-                points_pa: st.iter().map(|(s, _)| s.point).collect(),
-                along_pa: st.iter().map(|(s, _)| s.along).collect(),
-                ssr_kg2: st.iter().map(|(s, _)| s.ssr).collect(),
-                ssr_se_kg2: st.iter().map(|(s, _)| s.ssr_se).collect(),
-                lowest_cost_kg: st.iter().map(|(s, _)| s.lowest_cost).collect(),
-                direction,
-                local_combination: v1,
-                local_error_deg: cosang.acos().to_degrees(),
-                bend_pa: bend,
-                strain_limit_combination: wf,
-                strain_limit_angle_deg: angle.to_degrees(),
-                chord_angle_se_deg: chord_se.map(Real::to_degrees),
-                uses_strain_limit,
-                rises,
-                standard_error_along_pa: se_along,
-                scan_pa,
-                scan_cost_kg,
-            },
-        )
-    });
-    let comb = match &valley {
-        Some((w, v)) => {
-            let jw2 = w[0] * w[0] * p_ + 2.0 * w[0] * w[1] * q_ + w[1] * w[1] * r_;
-            let se_w = if jw2 > 0.0 {
-                (s2 / jw2).sqrt()
-            } else {
-                Real::INFINITY
-            };
-            // the covariance of the valley frame
-            match v.standard_error_along_pa {
-                Some(se_u) if se_w.is_finite() => {
-                    let u = [-w[1], w[0]];
-                    let c = [
-                        [
-                            se_w * se_w * w[0] * w[0] + se_u * se_u * u[0] * u[0],
-                            se_w * se_w * w[0] * w[1] + se_u * se_u * u[0] * u[1],
-                        ],
-                        [
-                            se_w * se_w * w[0] * w[1] + se_u * se_u * u[0] * u[1],
-                            se_w * se_w * w[1] * w[1] + se_u * se_u * u[1] * u[1],
-                        ],
-                    ];
-                    cov = Some(c);
-                    se_a = Some(c[0][0].sqrt());
-                    se_b = Some(c[1][1].sqrt());
-                    corr = Some(c[0][1] / (c[0][0] * c[1][1]).sqrt());
-                }
-                _ => {}
-            }
-            let both = matches!((v.standard_error_along_pa, se_a, se_b, corr),
-                (Some(su), Some(sa), Some(sb), Some(c))
-                if su < MAX_SE_FRACTION * 0.5 * (width[0] + width[1])
-                    && c.abs() < MAX_CORRELATION
-                    && sa < MAX_SE_FRACTION * width[0]
-                    && sb < MAX_SE_FRACTION * width[1]);
-            identifiable = if both {
-                Identifiability::Both
-            } else {
-                Identifiability::Combination
-            };
-            Combination {
-                coef_a: w[0],
-                coef_b: w[1],
-                value_pa: w[0] * p[0] + w[1] * p[1],
-                standard_error_pa: se_w,
-            }
-        }
-        None => Combination {
-            coef_a: v1[0],
-            coef_b: v1[1],
-            value_pa: v1[0] * p[0] + v1[1] * p[1],
-            standard_error_pa: se_c,
-        },
+    let valley = stations.map(|st| summarise(obj, st, v1, s2));
+    let mut est = Estimate {
+        cov,
+        se_a,
+        se_b,
+        corr,
+        identifiable,
     };
+    let comb = combination(
+        valley.as_ref(),
+        (p_, q_, r_),
+        s2,
+        p,
+        (v1, se_c),
+        width,
+        &mut est,
+    );
+    let Estimate {
+        cov,
+        se_a,
+        se_b,
+        corr,
+        identifiable,
+    } = est;
     let valley = valley.map(|(_, v)| v);
     let g = obj.base.mix.mix.restraint.strain_limit;
-    let verdict = match identifiable {
-        Identifiability::Both => format!(
-            "a and b are separately identifiable: a = {:.0} +- {:.0} Pa, b = {:.0} +- {:.0} Pa \
-             (correlation {:.2})",
-            p[0],
-            se_a.unwrap_or(0.0),
-            p[1],
-            se_b.unwrap_or(0.0),
-            corr.unwrap_or(0.0)
-        ),
-        Identifiability::Combination => {
-            format!(
-            "a and b are not separately identifiable{}; only the combination {:.3} a + {:.3} b = \
-             {:.0} +- {:.0} Pa is",
-            match corr {
-                Some(c) => format!(" (correlation {c:.2})"),
-                None => " (J^T J singular)".into(),
-            },
-            comb.coef_a,
-            comb.coef_b,
-            comb.value_pa,
-            comb.standard_error_pa
-        ) + &valley.as_ref().map_or_else(String::new, |v| {
-                let (f, l) = (v.points_pa[0], v.points_pa[v.points_pa.len() - 1]);
-                format!(
-                " (normal to the cost's valley, traced over {:.0} Pa, along which the lowest cost \
-                 simulated stays within {:.4}-{:.4} kg)",
-                ((l[0] - f[0]).powi(2) + (l[1] - f[1]).powi(2)).sqrt(),
-                v.lowest_cost_kg.iter().copied().fold(Real::INFINITY, Real::min),
-                v.lowest_cost_kg.iter().copied().fold(0.0, Real::max)
-            ) + &if v.uses_strain_limit {
-                    format!(
-                    "; it is the restraint stress at the strain limit, {g:.3} b - {:.4} a = {:.0} \
-                     +- {:.0} Pa, whose direction the valley does not reject ({:.1} deg off its \
-                     chord, SE {})",
-                    g * g,
-                    comb.value_pa / (g * g * g * g + g * g).sqrt().recip(),
-                    comb.standard_error_pa * (g * g * g * g + g * g).sqrt(),
-                    v.strain_limit_angle_deg.abs(),
-                    v.chord_angle_se_deg
-                        .map_or_else(|| "not measurable".into(), |e| format!("{e:.1} deg"))
-                )
-                } else {
-                    format!(
-                        "; the valley rejects the direction of the restraint stress at the strain \
-                     limit ({:.1} deg off its chord, SE {:.1} deg)",
-                        v.strain_limit_angle_deg.abs(),
-                        v.chord_angle_se_deg.unwrap_or(0.0)
-                    )
-                }
-            })
-        }
-        Identifiability::Neither => format!(
-            "neither a nor b nor any combination of them is determined by the data (the best \
-             combination {:.3} a + {:.3} b has a standard error of {:.0} Pa)",
-            v1[0], v1[1], se_c
-        ),
-    };
+    let verdict = verdict(
+        identifiable,
+        p,
+        (se_a, se_b, corr),
+        &comb,
+        valley.as_ref(),
+        v1,
+        se_c,
+        g,
+    );
     let mut profiles = Vec::new();
     for (j, name) in ["a", "b"].iter().enumerate() {
         let idx = [1 + 4 * j, 1 + 4 * j + 1, 0, 1 + 4 * j + 2, 1 + 4 * j + 3];
@@ -552,6 +385,156 @@ pub fn analyse(obj: &Objective<'_>, p: [Real; 2]) -> Result<Uncertainty, FitErro
         verdict,
         profiles,
     })
+}
+
+/// The verdict: which of a, b and their combinations the data determine, in words.
+#[allow(clippy::too_many_arguments)]
+fn verdict(
+    identifiable: Identifiability,
+    p: [Real; 2],
+    (se_a, se_b, corr): (Option<Real>, Option<Real>, Option<Real>),
+    comb: &Combination,
+    valley: Option<&Valley>,
+    v1: [Real; 2],
+    se_c: Real,
+    g: Real,
+) -> String {
+    match identifiable {
+        Identifiability::Both => format!(
+            "a and b are separately identifiable: a = {:.0} +- {:.0} Pa, b = {:.0} +- {:.0} Pa \
+         (correlation {:.2})",
+            p[0],
+            se_a.unwrap_or(0.0),
+            p[1],
+            se_b.unwrap_or(0.0),
+            corr.unwrap_or(0.0)
+        ),
+        Identifiability::Combination => {
+            format!(
+        "a and b are not separately identifiable{}; only the combination {:.3} a + {:.3} b = \
+         {:.0} +- {:.0} Pa is",
+        match corr {
+            Some(c) => format!(" (correlation {c:.2})"),
+            None => " (J^T J singular)".into(),
+        },
+        comb.coef_a,
+        comb.coef_b,
+        comb.value_pa,
+        comb.standard_error_pa
+    ) + &valley.map_or_else(String::new, |v| {
+                let (f, l) = (v.points_pa[0], v.points_pa[v.points_pa.len() - 1]);
+                format!(
+            " (normal to the cost's valley, traced over {:.0} Pa, along which the lowest cost \
+             simulated stays within {:.4}-{:.4} kg)",
+            ((l[0] - f[0]).powi(2) + (l[1] - f[1]).powi(2)).sqrt(),
+            v.lowest_cost_kg.iter().copied().fold(Real::INFINITY, Real::min),
+            v.lowest_cost_kg.iter().copied().fold(0.0, Real::max)
+        ) + &if v.uses_strain_limit {
+                    format!(
+                "; it is the restraint stress at the strain limit, {g:.3} b - {:.4} a = {:.0} \
+                 +- {:.0} Pa, whose direction the valley does not reject ({:.1} deg off its \
+                 chord, SE {})",
+                g * g,
+                comb.value_pa / (g * g * g * g + g * g).sqrt().recip(),
+                comb.standard_error_pa * (g * g * g * g + g * g).sqrt(),
+                v.strain_limit_angle_deg.abs(),
+                v.chord_angle_se_deg
+                    .map_or_else(|| "not measurable".into(), |e| format!("{e:.1} deg"))
+            )
+                } else {
+                    format!(
+                        "; the valley rejects the direction of the restraint stress at the strain \
+                 limit ({:.1} deg off its chord, SE {:.1} deg)",
+                        v.strain_limit_angle_deg.abs(),
+                        v.chord_angle_se_deg.unwrap_or(0.0)
+                    )
+                }
+            })
+        }
+        Identifiability::Neither => format!(
+            "neither a nor b nor any combination of them is determined by the data (the best \
+         combination {:.3} a + {:.3} b has a standard error of {:.0} Pa)",
+            v1[0], v1[1], se_c
+        ),
+    }
+}
+
+/// The standard errors and what the data determine, as the local model gives them and the
+/// valley revises them.
+struct Estimate {
+    cov: Option<[[Real; 2]; 2]>,
+    se_a: Option<Real>,
+    se_b: Option<Real>,
+    corr: Option<Real>,
+    identifiable: Identifiability,
+}
+
+/// The determined combination: normal to the valley (whose frame's covariance replaces the
+/// local one in `est` where the valley gives a standard error along it), else the local weak
+/// direction `v1` (standard error `se_c`); `jtj` = (J^T J)_aa, _ab, _bb.
+fn combination(
+    valley: Option<&([Real; 2], Valley)>,
+    (p_, q_, r_): (Real, Real, Real),
+    s2: Real,
+    p: [Real; 2],
+    (v1, se_c): ([Real; 2], Real),
+    width: [Real; 2],
+    est: &mut Estimate,
+) -> Combination {
+    match valley {
+        Some((w, v)) => {
+            let jw2 = w[0] * w[0] * p_ + 2.0 * w[0] * w[1] * q_ + w[1] * w[1] * r_;
+            let se_w = if jw2 > 0.0 {
+                (s2 / jw2).sqrt()
+            } else {
+                Real::INFINITY
+            };
+            // the covariance of the valley frame
+            match v.standard_error_along_pa {
+                Some(se_u) if se_w.is_finite() => {
+                    let u = [-w[1], w[0]];
+                    let c = [
+                        [
+                            se_w * se_w * w[0] * w[0] + se_u * se_u * u[0] * u[0],
+                            se_w * se_w * w[0] * w[1] + se_u * se_u * u[0] * u[1],
+                        ],
+                        [
+                            se_w * se_w * w[0] * w[1] + se_u * se_u * u[0] * u[1],
+                            se_w * se_w * w[1] * w[1] + se_u * se_u * u[1] * u[1],
+                        ],
+                    ];
+                    est.cov = Some(c);
+                    est.se_a = Some(c[0][0].sqrt());
+                    est.se_b = Some(c[1][1].sqrt());
+                    est.corr = Some(c[0][1] / (c[0][0] * c[1][1]).sqrt());
+                }
+                _ => {}
+            }
+            let both = matches!((v.standard_error_along_pa, est.se_a, est.se_b, est.corr),
+            (Some(su), Some(sa), Some(sb), Some(c))
+            if su < MAX_SE_FRACTION * 0.5 * (width[0] + width[1])
+                && c.abs() < MAX_CORRELATION
+                && sa < MAX_SE_FRACTION * width[0]
+                && sb < MAX_SE_FRACTION * width[1]);
+            est.identifiable = if both {
+                Identifiability::Both
+            } else {
+                Identifiability::Combination
+            };
+            Combination {
+                coef_a: w[0],
+                coef_b: w[1],
+                value_pa: w[0] * p[0] + w[1] * p[1],
+                standard_error_pa: se_w,
+            }
+        }
+        None => Combination {
+            coef_a: v1[0],
+            coef_b: v1[1],
+            value_pa: v1[0] * p[0] + v1[1] * p[1],
+            standard_error_pa: se_c,
+        },
+    }
 }
 
 #[cfg(test)]

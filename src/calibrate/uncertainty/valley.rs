@@ -217,6 +217,101 @@ pub(super) fn trace_valley(
     Ok((out.len() >= 2).then_some(out))
 }
 
+/// The valley's summary from its traced stations `st` (local weak direction `v1`, residual
+/// variance `s2`): its direction, bend, the rise at its ends and the standard error along it,
+/// and the combination it determines (the strain limit's unless the valley rejects it).
+pub(super) fn summarise(
+    obj: &Objective<'_>,
+    st: Vec<(Station, Scan)>,
+    v1: [Real; 2],
+    s2: Real,
+) -> ([Real; 2], Valley) {
+    let (first, last) = (&st[0].0, &st[st.len() - 1].0);
+    let direction = normalise([
+        last.point[0] - first.point[0],
+        last.point[1] - first.point[1],
+    ]);
+    let w = canonical([-direction[1], direction[0]]);
+    let centre = st.iter().find(|(s, _)| s.along == 0.0).map(|(s, _)| s);
+    let bend = centre.filter(|_| st.len() == 3).map(|c| {
+        let d = [c.point[0] - first.point[0], c.point[1] - first.point[1]];
+        (d[0] * direction[1] - d[1] * direction[0]).abs()
+    });
+    // significance of the rise at each outer station over the optimum's
+    let rises = match centre {
+        Some(c) if st.len() == 3 => st
+            .iter()
+            .filter(|(s, _)| s.along != 0.0)
+            .all(|(s, _)| match (s.ssr_se, c.ssr_se) {
+                (Some(e1), Some(e0)) => {
+                    s.ssr - c.ssr > CHI2_1_95 * s2 + 2.0 * (e1 * e1 + e0 * e0).sqrt()
+                }
+                _ => false,
+            }),
+        _ => false,
+    };
+    // curvature of the profile through the three stations: SSR = .. + k d^2
+    let se_along = if rises {
+        let pts: Vec<(Real, Real)> = st.iter().map(|(s, _)| (s.along, s.ssr)).collect();
+        let scale = pts.iter().map(|x| x.0.abs()).fold(0.0, Real::max);
+        Parabola::fit(&pts, scale)
+            .filter(|f| f.c[2] > 0.0)
+            .map(|f| (s2 / f.c[2]).sqrt())
+    } else {
+        None
+    };
+    let cosang = (w[0] * v1[0] + w[1] * v1[1]).abs().min(1.0);
+    // the strain-limit combination, and whether the traced valley rejects it
+    let gf = obj.base.mix.mix.restraint.strain_limit;
+    let wf = normalise([-gf * gf, gf]);
+    let angle = (w[0] * wf[1] - w[1] * wf[0]).clamp(-1.0, 1.0).asin();
+    let outer: Vec<&Station> = st
+        .iter()
+        .map(|(s, _)| s)
+        .filter(|s| s.along != 0.0)
+        .collect();
+    let chord_se = match outer.as_slice() {
+        [s1, s2] => s1
+            .across_se
+            .zip(s2.across_se)
+            .map(|(e1, e2)| (e1 * e1 + e2 * e2).sqrt() / (s2.along - s1.along).abs()),
+        _ => None,
+    };
+    // the default; the valley overrules it only where its chord is measurably different
+    let uses_strain_limit = chord_se.is_none_or(|e| angle.abs() <= Z_95 * e);
+    let w = if uses_strain_limit { wf } else { w };
+    let mut scan_pa = Vec::new();
+    let mut scan_cost_kg = Vec::new();
+    for (_, sc) in &st {
+        for (x, c) in sc {
+            scan_pa.push(*x);
+            scan_cost_kg.push(*c);
+        }
+    }
+    (
+        w,
+        Valley {
+            points_pa: st.iter().map(|(s, _)| s.point).collect(),
+            along_pa: st.iter().map(|(s, _)| s.along).collect(),
+            ssr_kg2: st.iter().map(|(s, _)| s.ssr).collect(),
+            ssr_se_kg2: st.iter().map(|(s, _)| s.ssr_se).collect(),
+            lowest_cost_kg: st.iter().map(|(s, _)| s.lowest_cost).collect(),
+            direction,
+            local_combination: v1,
+            local_error_deg: cosang.acos().to_degrees(),
+            bend_pa: bend,
+            strain_limit_combination: wf,
+            strain_limit_angle_deg: angle.to_degrees(),
+            chord_angle_se_deg: chord_se.map(Real::to_degrees),
+            uses_strain_limit,
+            rises,
+            standard_error_along_pa: se_along,
+            scan_pa,
+            scan_cost_kg,
+        },
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
