@@ -41,13 +41,9 @@ impl Regularisation {
             }
             Regularisation::Papanastasiou { exponent_s } => ("exponent_s", *exponent_s),
         };
-        if v.is_finite() && v > 0.0 {
-            Ok(())
-        } else {
-            Err(format!(
-                "rheology.regularisation.{key} = {v}: expected a finite value > 0"
-            ))
-        }
+        crate::check::positive(&format!("rheology.regularisation.{key}"), v)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
     }
 }
 

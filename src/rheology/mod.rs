@@ -44,13 +44,9 @@ impl RheologyConfig {
     /// Checks ranges; the error names the key and what was expected.
     pub fn validate(&self) -> Result<(), String> {
         let pos = |key: &str, v: Real| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(format!(
-                    "rheology.{key} = {v}: expected a finite value >= 0"
-                ))
-            }
+            crate::check::non_negative(&format!("rheology.{key}"), v)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
         };
         match self {
             RheologyConfig::Newtonian { viscosity_pa_s } => pos("viscosity_pa_s", *viscosity_pa_s),

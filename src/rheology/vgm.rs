@@ -24,6 +24,7 @@
 //! - the zone is a set of boxes, optionally limited to particles closer to a wall than a given
 //!   distance (half the local opening).
 
+use crate::check;
 use crate::sph::{Real, Rheology, RheologyInput, StateSlots, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -178,13 +179,7 @@ impl VgmParams {
 
     pub fn validate(&self) -> Result<(), String> {
         let half_pi = std::f64::consts::FRAC_PI_2 as Real;
-        let finite_ge0 = |k: &str, v: Real| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(format!("{k} = {v}: expected a finite value >= 0"))
-            }
-        };
+        let finite_ge0 = |k: &str, v: Real| check::non_negative(k, v).map_err(|e| e.to_string());
         let angle = |k: &str, v: Real| {
             if v.is_finite() && (0.0..half_pi).contains(&v) {
                 Ok(())
@@ -192,12 +187,8 @@ impl VgmParams {
                 Err(format!("{k} = {v}: expected an angle in [0, pi/2) rad"))
             }
         };
-        if !(self.failure_shear_rate_per_s.is_finite() && self.failure_shear_rate_per_s > 0.0) {
-            return Err(format!(
-                "failure_shear_rate_per_s = {}: expected a finite value > 0",
-                self.failure_shear_rate_per_s
-            ));
-        }
+        check::positive("failure_shear_rate_per_s", self.failure_shear_rate_per_s)
+            .map_err(|e| e.to_string())?;
         finite_ge0("viscosity_pa_s", self.viscosity_pa_s)?;
         finite_ge0("water_suction_pa", self.water_suction_pa)?;
         finite_ge0("time_dependence", self.time_dependence)?;
@@ -211,11 +202,7 @@ impl VgmParams {
             ));
         }
         if let Some(r) = self.regularisation_rate_per_s {
-            if !(r.is_finite() && r > 0.0) {
-                return Err(format!(
-                    "regularisation_rate_per_s = {r}: expected a finite value > 0"
-                ));
-            }
+            check::positive("regularisation_rate_per_s", r).map_err(|e| e.to_string())?;
         }
         if let Some(r) = &self.restraint {
             r.validate()?;
@@ -227,16 +214,9 @@ impl VgmParams {
 impl Restraint {
     pub fn validate(&self) -> Result<(), String> {
         for (k, v) in [("a_pa", self.a_pa), ("b_pa", self.b_pa)] {
-            if !v.is_finite() {
-                return Err(format!("restraint.{k} = {v}: expected a finite number"));
-            }
+            check::finite(&format!("restraint.{k}"), v).map_err(|e| e.to_string())?;
         }
-        if !(self.strain_limit.is_finite() && self.strain_limit > 0.0) {
-            return Err(format!(
-                "restraint.strain_limit = {}: expected a finite value > 0",
-                self.strain_limit
-            ));
-        }
+        check::positive("restraint.strain_limit", self.strain_limit).map_err(|e| e.to_string())?;
         for (i, z) in self.zones.iter().enumerate() {
             if (0..3).any(|a| {
                 !(z.max_m[a] > z.min_m[a]) || !z.min_m[a].is_finite() || !z.max_m[a].is_finite()
@@ -246,11 +226,8 @@ impl Restraint {
                 ));
             }
             if let Some(d) = z.max_wall_distance_m {
-                if !(d.is_finite() && d > 0.0) {
-                    return Err(format!(
-                        "restraint.zone[{i}].max_wall_distance_m = {d}: expected a finite value > 0"
-                    ));
-                }
+                check::positive(&format!("restraint.zone[{i}].max_wall_distance_m"), d)
+                    .map_err(|e| e.to_string())?;
             }
         }
         Ok(())
