@@ -51,7 +51,7 @@ fn bad(m: impl Into<String>) -> anyhow::Error {
 }
 
 fn read_report(p: &Path) -> anyhow::Result<Report> {
-    Ok(pipeline::read(p).map_err(|e| bad(e.to_string()))?)
+    pipeline::read(p).map_err(|e| bad(e.to_string()))
 }
 
 pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
