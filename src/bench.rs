@@ -4,14 +4,66 @@
 //! 0.60 m long (x), 0.22 m deep (y), 0.40 m high (z); a fluid block 0.21 x 0.21 m in plan and
 //! 0.26 m high in one corner; dx = 10 mm; rho = 2300 kg/m^3; g = 9.81; 2.0 s simulated.
 //! (1) viscous collapse, mu = 460 Pa s; (2) mu = 4600 Pa s; (3) water-like, mu = 1e-3 Pa s.
+//! The concrete workloads (issue #13): (4) the V-funnel, series 2, 10 mm, restraint on, to
+//! empty (the JSCE preset, as `calib sim vfunnel --mix series2 --restraint on --dx 0.01`);
+//! (5) the L-box, series 2, 2 bar columns, 10 mm, restraint on, 3 s. No peer runs 4 and 5.
 
 use crate::case::{self, CaseError, Curves, Hooks};
+use crate::concrete::ConcreteError;
 use crate::rheology::RheologyConfig;
 use crate::scene::{self, SceneError, SceneSpec};
 use crate::sph::Real;
 
 /// The benchmark scene file, embedded (also at studies/scenes/dam_break.toml).
 pub const DAM_BREAK: &str = include_str!("../studies/scenes/dam_break.toml");
+
+/// The scenes `calib bench` knows.
+pub const SCENES: [u8; 5] = [1, 2, 3, 4, 5];
+
+/// Scene `k` with the overrides (scenes 4 and 5: `end_time_s` is the time after the gate
+/// opens, default to empty and 3 s; `dx_m` default 10 mm), and its Newtonian viscosity
+/// (NaN for the concrete scenes). None for an unknown scene.
+pub fn scene_of(k: u8, o: Overrides) -> Option<Result<(Real, SceneSpec), ConcreteError>> {
+    match k {
+        1..=3 => {
+            let mu = viscosity_pa_s(k)?;
+            Some(
+                scene(mu, o)
+                    .map(|s| (mu, s))
+                    .map_err(|e| ConcreteError::Case(CaseError::from(e))),
+            )
+        }
+        4 | 5 => Some(concrete_scene(k, o).map(|s| (Real::NAN, s))),
+        _ => None,
+    }
+}
+
+/// Benchmark scenes 4 and 5 (see the module doc).
+fn concrete_scene(k: u8, o: Overrides) -> Result<SceneSpec, ConcreteError> {
+    use crate::concrete::{ConcreteCase, MixBook, TestSpec};
+    let mix = MixBook::shipped()
+        .get("series2")
+        .expect("the shipped mixes have series2");
+    let mut test = TestSpec::preset(if k == 4 { "jsce" } else { "lbox" }).expect("shipped preset");
+    match &mut test {
+        TestSpec::Vfunnel(v) => {
+            if let Some(t) = o.end_time_s {
+                v.end_time_s = t;
+            }
+        }
+        TestSpec::Lbox(l) => {
+            l.bars.columns = Some(2);
+            l.bars.gap_m = None;
+            l.end_time_s = o.end_time_s.unwrap_or(3.0);
+        }
+    }
+    let mut case = ConcreteCase::new(test, mix, true, o.dx_m.unwrap_or(0.01));
+    if let Some(h) = o.h_over_dx {
+        case.h_over_dx = h;
+    }
+    case.viscosity_preconditioner = o.viscosity_preconditioner;
+    case.scene()
+}
 
 /// The viscosity of scene `k` (1, 2, 3), Pa s.
 pub fn viscosity_pa_s(k: u8) -> Option<Real> {
@@ -29,6 +81,7 @@ pub struct Overrides {
     pub h_over_dx: Option<Real>,
     pub end_time_s: Option<Real>,
     pub dx_m: Option<Real>,
+    pub viscosity_preconditioner: Option<crate::scene::schema::ViscosityPreconditionerKind>,
 }
 
 /// The dam break with viscosity `mu` (Pa s) and the overrides; one output at the end.
@@ -46,6 +99,7 @@ pub fn scene(mu: Real, o: Overrides) -> Result<SceneSpec, SceneError> {
         spec.validate()?;
     }
     spec.output_interval_s = spec.end_time_s - spec.start_time_s;
+    spec.solver.viscosity_preconditioner = o.viscosity_preconditioner;
     Ok(spec)
 }
 
@@ -132,8 +186,14 @@ pub fn header() -> String {
 }
 
 impl Figures {
+    /// Simulated time to the stop (the V-funnel stops once it has emptied), s.
     fn simulated_s(&self) -> f64 {
-        self.spec.end_time_s - self.spec.start_time_s
+        let end = self
+            .last
+            .samples
+            .last()
+            .map_or(self.spec.end_time_s, |s| s.time);
+        end - self.spec.start_time_s
     }
 
     /// The scene's row, its stage times and (with `json`) its JSON object, one per line.
@@ -143,7 +203,12 @@ impl Figures {
         let sim = self.simulated_s();
         let wall = median(self.walls_s.clone());
         let st = c.counters.steps.max(1) as f64;
-        let name = format!("({k}) mu {mu} Pa s, h/dx {}", self.spec.h_over_dx);
+        let h = self.spec.h_over_dx;
+        let name = match k {
+            4 => format!("(4) V-funnel s2, h/dx {h}"),
+            5 => format!("(5) L-box s2 2 col, h/dx {h}"),
+            _ => format!("({k}) mu {mu} Pa s, h/dx {h}"),
+        };
         let mut out = vec![format!(
             "{:<28} {:>8} {:>8} {:>6} {:>9.2e} {:>6.1} {:>6.1} {:>6.1} {:>12.3e} {:>9.2} {:>10.2}",
             name,

@@ -4,7 +4,7 @@ use super::runner::run_scene;
 use super::Failure;
 use crate::concrete::request::CaseRequest;
 use crate::concrete::{files, ConcreteCase, DeltaN, Material, Outcome};
-use crate::scene::schema::ViscosityOperatorKind;
+use crate::scene::schema::{ViscosityOperatorKind, ViscosityPreconditionerKind};
 use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -28,6 +28,24 @@ pub enum ViscosityOperatorArg {
     StressDivergence,
     /// The rheology's stress divergence by deferred correction on the Laplacian solve.
     StressDivergenceDeferred,
+}
+
+/// `--viscosity-preconditioner`.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum ViscosityPreconditionerArg {
+    /// The 3x3 diagonal block of each particle (the solver's default).
+    BlockJacobi,
+    /// Block Jacobi plus an aggregate coarse-grid correction (`[solver] viscosity_preconditioner`).
+    TwoLevel,
+}
+
+impl ViscosityPreconditionerArg {
+    pub fn kind(self) -> ViscosityPreconditionerKind {
+        match self {
+            ViscosityPreconditionerArg::BlockJacobi => ViscosityPreconditionerKind::BlockJacobi,
+            ViscosityPreconditionerArg::TwoLevel => ViscosityPreconditionerKind::TwoLevel,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -78,6 +96,9 @@ pub struct ConcreteArgs {
     /// Discrete viscous operator (default: the solver's, laplacian).
     #[arg(long, value_enum)]
     pub viscosity_operator: Option<ViscosityOperatorArg>,
+    /// Preconditioner of the viscosity solve (default: the solver's, block-jacobi).
+    #[arg(long, value_enum)]
+    pub viscosity_preconditioner: Option<ViscosityPreconditionerArg>,
 }
 
 impl ConcreteArgs {
@@ -122,6 +143,7 @@ impl ConcreteArgs {
                     ViscosityOperatorKind::StressDivergenceDeferred
                 }
             }),
+            viscosity_preconditioner: self.viscosity_preconditioner.map(|p| p.kind()),
         }
     }
 }

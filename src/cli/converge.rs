@@ -126,6 +126,8 @@ pub fn run(a: ConvergeArgs) -> anyhow::Result<ExitCode> {
     };
     let report = converge::run(&job, &mut on_event).map_err(|e| match e {
         ConvergeError::BadJob(m) => bad(m),
+        // a case refused before it runs (its scene, its size) is bad input; a divergence is not
+        ConvergeError::Case(c) if !c.is_diverged() => bad(c.to_string()),
         e => anyhow::Error::new(e),
     })?;
     pb.finish_and_clear();

@@ -26,6 +26,10 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// The most fluid particles one simulation may have (default: what fits in the memory
+    /// available; a scene asking for more is refused before anything is allocated).
+    #[arg(long, global = true, value_name = "N")]
+    max_particles: Option<f64>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -67,6 +71,13 @@ where
             return Ok(ExitCode::from(code));
         }
     };
+    if let Some(n) = cli.max_particles {
+        if !(n >= 1.0 && n.is_finite()) {
+            eprintln!("error: --max-particles {n}: expected a number of particles >= 1");
+            return Ok(ExitCode::from(2));
+        }
+        crate::scene::build::set_max_particles(n);
+    }
     match cli.command {
         Command::Sim(a) => sim::run(a),
         Command::Bench(a) => bench::run(a),
@@ -88,13 +99,24 @@ pub fn exit_code(e: &anyhow::Error) -> ExitCode {
             || cause.is::<crate::study::StudyError>()
             || matches!(
                 cause.downcast_ref(),
-                Some(crate::sweep::SweepError::NoStudy(_))
+                Some(
+                    crate::sweep::SweepError::NoStudy(_) | crate::sweep::SweepError::BadCase { .. }
+                )
             )
             || matches!(cause.downcast_ref(), Some(CaseError::Scene(_)))
         {
             return ExitCode::from(2);
         }
-        let sph = match cause.downcast_ref::<CaseError>() {
+        // a ConcreteError is transparent over its CaseError, so the chain skips the latter
+        let case = match cause.downcast_ref::<crate::concrete::ConcreteError>() {
+            Some(crate::concrete::ConcreteError::Geometry(_)) => return ExitCode::from(2),
+            Some(crate::concrete::ConcreteError::Case(c)) => Some(c),
+            None => cause.downcast_ref::<CaseError>(),
+        };
+        if let Some(CaseError::Scene(_)) = case {
+            return ExitCode::from(2);
+        }
+        let sph = match case {
             Some(CaseError::Sph(s)) => Some(s),
             _ => cause.downcast_ref::<SphError>(),
         };

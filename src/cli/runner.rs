@@ -15,6 +15,8 @@ pub fn run_scene(
     vtk: bool,
     quiet: bool,
 ) -> anyhow::Result<case::Curves> {
+    // impossible work is refused before the output folder exists
+    spec.check_size()?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let span_ms = ((spec.end_time_s - spec.start_time_s) * 1000.0).max(1.0) as u64;
     let pb = super::progress(super::Bar::SimulatedMs, span_ms, quiet);

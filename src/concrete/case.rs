@@ -53,6 +53,10 @@ pub struct ConcreteCase {
     /// JSON (and so from the case key) when not set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viscosity_operator: Option<crate::scene::schema::ViscosityOperatorKind>,
+    /// The viscosity solve's preconditioner (default: the solver's); absent from the JSON
+    /// (and so from the case key) when not set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscosity_preconditioner: Option<crate::scene::schema::ViscosityPreconditionerKind>,
 }
 
 /// What a case run gives back, on the output grid (every 0.1 s from the gate opening).
@@ -233,6 +237,7 @@ impl ConcreteCase {
             h_over_dx: default_h(),
             viscosity_tolerance: None,
             viscosity_operator: None,
+            viscosity_preconditioner: None,
         }
     }
 
@@ -282,6 +287,9 @@ impl ConcreteCase {
         }
         if let Some(op) = self.viscosity_operator {
             s.solver.viscosity_operator = Some(op);
+        }
+        if let Some(p) = self.viscosity_preconditioner {
+            s.solver.viscosity_preconditioner = Some(p);
         }
         s.validate().map_err(CaseError::from)?;
         Ok(s)

@@ -5,7 +5,7 @@
 use super::case::{ConcreteCase, Material};
 use super::geometry::{LBoxSpec, TestSpec, VFunnelSpec};
 use super::mix::MixBook;
-use crate::scene::schema::ViscosityOperatorKind;
+use crate::scene::schema::{ViscosityOperatorKind, ViscosityPreconditionerKind};
 use crate::sph::Real;
 use std::path::PathBuf;
 
@@ -38,6 +38,8 @@ pub struct CaseRequest {
     pub end_time_s: Option<Real>,
     /// Discrete viscous operator (default: the solver's).
     pub viscosity_operator: Option<ViscosityOperatorKind>,
+    /// Preconditioner of the viscosity solve (default: the solver's).
+    pub viscosity_preconditioner: Option<ViscosityPreconditionerKind>,
 }
 
 /// A request that does not describe a case; the message says which option is at fault.
@@ -70,6 +72,7 @@ impl CaseRequest {
         case.material = self.material.unwrap_or(Material::Vgm);
         case.wall_slip = !self.no_wall_slip;
         case.viscosity_operator = self.viscosity_operator;
+        case.viscosity_preconditioner = self.viscosity_preconditioner;
         case.scene().map_err(|e| bad(format!("{test}: {e}")))?;
         Ok(case)
     }

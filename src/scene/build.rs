@@ -19,10 +19,57 @@ struct Layout {
     samples: Vec<Vec<Vec3>>,
 }
 
-/// The most lattice points one fluid block may hold: a solver particle costs about 3 kB with its
-/// neighbour lists (74 pairs at h = 1.3 dx), so 5e6 particles take some 15 GB. A scene asking
-/// for more is refused before anything is allocated (or the fill integrated).
-pub const MAX_LATTICE_POINTS: Real = 5.0e6;
+/// Memory a fluid particle costs the solver, bytes: its neighbour lists (about 74 fluid and
+/// 40 wall pairs at h = 1.3 dx, 36 bytes each), the viscosity solve's pair coefficients and
+/// the state and workspace vectors, with the wall particles. Measured: the V-funnel at 10 mm
+/// (9,672 fluid and 12,830 wall particles; 22,340 fluid-block lattice points, the count the
+/// limit is checked on) peaks at 63 MB resident, 2.8 kB a lattice point: 6 kB leaves room.
+pub const BYTES_PER_PARTICLE: Real = 6.0e3;
+/// The limit where the machine's memory cannot be read.
+pub const FALLBACK_MAX_PARTICLES: Real = 2.0e6;
+
+/// The process's particle limit set by `--max-particles` (f64 bits; 0 = not set).
+static MAX_PARTICLES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// Sets the most fluid particles a scene may ask for in this process (the CLI's
+/// `--max-particles`). A property of the machine the run is on, like the thread count, not of
+/// a case: it is not part of any scene, case or cache key.
+pub fn set_max_particles(n: Real) {
+    MAX_PARTICLES.store(n.to_bits(), std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The most fluid particles a scene may ask for, and where the figure comes from: the value
+/// of [`set_max_particles`], else what fits in the memory available now (`MemAvailable` of
+/// /proc/meminfo over [`BYTES_PER_PARTICLE`]), else [`FALLBACK_MAX_PARTICLES`].
+pub fn max_particles() -> (Real, String) {
+    let set = Real::from_bits(MAX_PARTICLES.load(std::sync::atomic::Ordering::Relaxed));
+    if set > 0.0 {
+        return (set, "--max-particles".into());
+    }
+    match available_memory_bytes() {
+        Some(b) => (
+            (b / BYTES_PER_PARTICLE).floor(),
+            format!(
+                "what fits in the {:.1} GB of memory available at {:.0} kB a particle; --max-particles to change",
+                b / 1e9,
+                BYTES_PER_PARTICLE / 1e3
+            ),
+        ),
+        None => (
+            FALLBACK_MAX_PARTICLES,
+            "the default (the machine's memory could not be read); --max-particles to change"
+                .into(),
+        ),
+    }
+}
+
+/// `MemAvailable` of /proc/meminfo, bytes (None where there is no such file or line).
+fn available_memory_bytes() -> Option<Real> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: Real = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024.0)
+}
 
 impl SceneSpec {
     fn reporter(&self) -> Reporter<'_> {
@@ -234,8 +281,8 @@ impl SceneSpec {
     }
 
     /// Refuses, before anything is sampled or allocated, a scene whose fluid blocks would hold
-    /// more than [`MAX_LATTICE_POINTS`] particles (naming `dx_m`).
-    fn check_size(&self) -> Result<(), SceneError> {
+    /// more than [`max_particles`] particles (naming `dx_m`, the count and the limit's source).
+    pub fn check_size(&self) -> Result<(), SceneError> {
         let dx = self.dx_m;
         let total: Real = self
             .fluid_blocks
@@ -246,12 +293,13 @@ impl SceneSpec {
                     .product::<Real>()
             })
             .sum();
-        if total > MAX_LATTICE_POINTS {
+        let (limit, source) = max_particles();
+        if total > limit {
             return Err(self.reporter().other(
                 "dx_m",
                 format!(
                     "dx_m = {dx}: the fluid blocks would hold {total:.3e} particles, more than \
-                     {MAX_LATTICE_POINTS:.0e} (about what fits in memory): expected a larger dx_m"
+                     the limit of {limit:.3e} ({source}): expected a larger dx_m"
                 ),
             ));
         }

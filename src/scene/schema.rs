@@ -218,6 +218,18 @@ pub enum ViscosityOperatorKind {
     StressDivergenceDeferred,
 }
 
+/// `[solver] viscosity_preconditioner`.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ViscosityPreconditionerKind {
+    /// The 3x3 diagonal block of each particle (the default).
+    #[default]
+    BlockJacobi,
+    /// Block Jacobi plus an aggregate coarse-grid correction on stiff steps
+    /// (`sph::coarse`; the Laplacian operator only).
+    TwoLevel,
+}
+
 impl ViscosityOperatorKind {
     /// Whether `[solver] viscosity_stabilisation` applies.
     pub fn takes_stabilisation(self) -> bool {
@@ -286,6 +298,11 @@ pub struct SolverSpec {
     /// the Laplacian solve; `sph::viscosity::deferred_stress`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viscosity_operator: Option<ViscosityOperatorKind>,
+    /// The preconditioner of the Laplacian's conjugate gradient: `"block_jacobi"` (default)
+    /// or `"two_level"` (plus an aggregate coarse-grid correction on stiff steps,
+    /// `sph::coarse`). It changes the iterates within the tolerance, not the system.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscosity_preconditioner: Option<ViscosityPreconditionerKind>,
     /// Against zero-energy (odd-even) modes, dimensionless, >= 0. `"stress_divergence"`: the
     /// fraction of the Laplacian with the same viscosity blended into the operator (default
     /// `sph::viscosity::stress_divergence::DEFAULT_STABILISATION`); `"stress_divergence_deferred"`:

@@ -5,10 +5,11 @@ use super::geometry::Domain;
 use super::primitives::v3;
 use super::schema::{
     IntegratorKind, SceneSpec, SlipWallStrainRate, SolverSpec, StopSpec, ViscosityOperatorKind,
+    ViscosityPreconditionerKind,
 };
 use crate::sph::{
     DfsphParams, Integrator, Real, SolverParams, StopConditions, ViscosityOperator,
-    ViscosityParams, WallLaw, WcsphParams,
+    ViscosityParams, ViscosityPreconditioner, WallLaw, WcsphParams,
 };
 
 /// Default delta-SPH coefficient [Molteni2009].
@@ -45,6 +46,14 @@ impl SceneSpec {
                 tolerance: s.viscosity_tolerance.unwrap_or(visc.tolerance),
                 max_iterations: s.viscosity_max_iterations.unwrap_or(visc.max_iterations),
                 boundary_factor: s.viscosity_boundary_factor.unwrap_or(visc.boundary_factor),
+                preconditioner: match s.viscosity_preconditioner.unwrap_or_default() {
+                    ViscosityPreconditionerKind::BlockJacobi => {
+                        ViscosityPreconditioner::BlockJacobi
+                    }
+                    ViscosityPreconditionerKind::TwoLevel => ViscosityPreconditioner::TwoLevel {
+                        min_stiffness: crate::sph::coarse::MIN_STIFFNESS,
+                    },
+                },
                 operator: match s.viscosity_operator.unwrap_or_default() {
                     ViscosityOperatorKind::Laplacian => ViscosityOperator::Laplacian,
                     ViscosityOperatorKind::StressDivergence => {

@@ -266,6 +266,17 @@ impl SceneSpec {
             }
             c.non_negative("solver.viscosity_stabilisation", f)?;
         }
+        if s.viscosity_preconditioner == Some(ViscosityPreconditionerKind::TwoLevel)
+            && s.viscosity_operator == Some(ViscosityOperatorKind::StressDivergence)
+        {
+            return Err(c.r.other(
+                "solver.viscosity_preconditioner",
+                "solver.viscosity_preconditioner = \"two_level\" applies to the Laplacian \
+                 solve (viscosity_operator = \"laplacian\" or \"stress_divergence_deferred\"), \
+                 not to \"stress_divergence\""
+                    .to_string(),
+            ));
+        }
         let dfsph_keys = [
             ("density_tolerance", s.density_tolerance.is_some()),
             ("divergence_tolerance", s.divergence_tolerance.is_some()),

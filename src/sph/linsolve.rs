@@ -79,6 +79,18 @@ pub trait LinearSystem<T: Unknown>: Sync {
     fn measure(&self, r: &[T]) -> Real {
         self.measure_finish(reduce::sum(r.len(), |i| self.measure_term(i, r[i])))
     }
+    /// Whether the preconditioner has a global (coarse-grid) part, [`LinearSystem::coarse`].
+    fn has_coarse(&self) -> bool {
+        false
+    }
+    /// The global part of an additive preconditioner: computes the coarse correction of the
+    /// residual `r` (see [`crate::sph::coarse`]); the PCG then takes z_i =
+    /// `coarse_term(i)` + `precondition(i, r_i)`.
+    fn coarse(&mut self, _r: &[T]) {}
+    /// Particle i's coarse correction from the last [`LinearSystem::coarse`].
+    fn coarse_term(&self, _i: usize) -> T {
+        T::default()
+    }
 }
 
 /// When the iteration stops: `measure(r) <= tolerance` once at least `min_iterations` were
@@ -124,6 +136,7 @@ impl<T: Unknown> Pcg<T> {
         if !x_is_zero {
             sys.apply(x, &mut self.ap);
         }
+        let coarse = sys.has_coarse();
         let (m, rz0) = {
             let (sys, ap) = (&*sys, &self.ap);
             fused_sums(
@@ -141,10 +154,12 @@ impl<T: Unknown> Pcg<T> {
                             let r = residual(i, ax);
                             rc[l] = r;
                             sm += sys.measure_term(i, r);
-                            let z = sys.precondition(i, r);
-                            zc[l] = z;
-                            pc[l] = z;
-                            sz += r.dot(z);
+                            if !coarse {
+                                let z = sys.precondition(i, r);
+                                zc[l] = z;
+                                pc[l] = z;
+                                sz += r.dot(z);
+                            }
                         }
                         (sm, sz)
                     }),
@@ -154,7 +169,16 @@ impl<T: Unknown> Pcg<T> {
         if !(res > stop.tolerance || *iterations < stop.min_iterations) {
             return res;
         }
-        let mut rz = rz0;
+        let mut rz = if coarse {
+            let rz = self.precondition_coarse(sys);
+            self.p
+                .par_iter_mut()
+                .zip(self.z.par_iter())
+                .for_each(|(p, &z)| *p = z);
+            rz
+        } else {
+            rz0
+        };
         while *iterations < stop.max_iterations {
             *iterations += 1;
             let pap = sys.apply_dot(&self.p, &mut self.ap);
@@ -179,9 +203,11 @@ impl<T: Unknown> Pcg<T> {
                                 let r = rc[l];
                                 sm += sys.measure_term(i, r);
                                 // z and r . z are wasted on the last iteration only.
-                                let z = sys.precondition(i, r);
-                                zc[l] = z;
-                                sz += r.dot(z);
+                                if !coarse {
+                                    let z = sys.precondition(i, r);
+                                    zc[l] = z;
+                                    sz += r.dot(z);
+                                }
                             }
                             (sm, sz)
                         }),
@@ -191,6 +217,11 @@ impl<T: Unknown> Pcg<T> {
             if res <= stop.tolerance && *iterations >= stop.min_iterations {
                 break;
             }
+            let rz_new = if coarse {
+                self.precondition_coarse(sys)
+            } else {
+                rz_new
+            };
             let beta = rz_new / rz;
             rz = rz_new;
             self.p
@@ -199,6 +230,28 @@ impl<T: Unknown> Pcg<T> {
                 .for_each(|(p, &z)| *p = z + *p * beta);
         }
         res
+    }
+
+    /// z = coarse(r) + the pointwise preconditioner of r; returns r . z (chunk-ordered).
+    fn precondition_coarse(&mut self, sys: &mut impl LinearSystem<T>) -> Real {
+        sys.coarse(&self.r);
+        let (sys, r) = (&*sys, &self.r);
+        let parts: Vec<Real> = self
+            .z
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(c, zc)| {
+                let base = c * CHUNK;
+                let mut s = 0.0;
+                for (l, z) in zc.iter_mut().enumerate() {
+                    let i = base + l;
+                    *z = sys.coarse_term(i) + sys.precondition(i, r[i]);
+                    s += r[i].dot(*z);
+                }
+                s
+            })
+            .collect();
+        parts.iter().sum()
     }
 }
 

@@ -13,6 +13,7 @@
 //!   evaluation in hydrodynamic context using the SPH, CPC 180 (2009) (delta-SPH).
 
 pub mod boundary;
+pub mod coarse;
 pub mod counters;
 pub mod fluid;
 pub mod kernel;

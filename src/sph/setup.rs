@@ -145,6 +145,20 @@ pub struct ViscosityParams {
     pub wall_law: WallLaw,
     /// The discrete viscous operator (default the [Weiler2018] Laplacian).
     pub operator: ViscosityOperator,
+    /// The preconditioner of the Laplacian's conjugate gradient.
+    pub preconditioner: ViscosityPreconditioner,
+}
+
+/// The preconditioner of the implicit viscosity solve's conjugate gradient.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum ViscosityPreconditioner {
+    /// The 3x3 diagonal block of each particle ([Weiler2018]).
+    #[default]
+    BlockJacobi,
+    /// Block Jacobi plus an aggregate coarse-grid correction ([`crate::sph::coarse`]) on steps
+    /// whose system is stiff (dt K_ii > `min_stiffness` m for some particle); the Laplacian
+    /// operator only.
+    TwoLevel { min_stiffness: Real },
 }
 
 /// Which discrete viscous force the implicit solve uses.
@@ -202,6 +216,7 @@ impl Default for ViscosityParams {
             boundary_factor: 1.0,
             wall_law: WallLaw::NoSlip,
             operator: ViscosityOperator::Laplacian,
+            preconditioner: ViscosityPreconditioner::default(),
         }
     }
 }

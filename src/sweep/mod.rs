@@ -72,6 +72,9 @@ pub enum SweepError {
     BadFile { path: String, message: String },
     #[error("cannot start the thread pool: {0}")]
     Pool(String),
+    /// A case that cannot be run as given (refused before any case runs).
+    #[error("case {case}: {message}")]
+    BadCase { case: String, message: String },
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
@@ -237,8 +240,6 @@ pub fn read_study(dir: &Path) -> Result<Study, SweepError> {
 pub fn run(job: &SweepJob, on_event: &(dyn Fn(Event) + Sync)) -> Result<SweepReport, SweepError> {
     let t0 = Instant::now();
     let dir = &job.out;
-    std::fs::create_dir_all(dir.join("cases")).map_err(io(&dir.join("cases")))?;
-    write_atomic(&dir.join("study.json"), &study_json(&job.study)).map_err(io(dir))?;
     let mine: Vec<&StudyCase> = match job.shard {
         Some((i, n)) => job.study.shard(i, n),
         None => job.study.cases.iter().collect(),
@@ -248,6 +249,19 @@ pub fn run(job: &SweepJob, on_event: &(dyn Fn(Event) + Sync)) -> Result<SweepRep
         .copied()
         .filter(|c| read_case(dir, &c.key).is_none())
         .collect();
+    // impossible work (e.g. more particles than the machine holds) is refused up front
+    for c in &pending {
+        let bad = |message: String| SweepError::BadCase {
+            case: format!("{} of {}", c.index + 1, job.study.file),
+            message,
+        };
+        for case in c.runs(job.study.restraint) {
+            let scene = case.scene().map_err(|e| bad(e.to_string()))?;
+            scene.check_size().map_err(|e| bad(e.to_string()))?;
+        }
+    }
+    std::fs::create_dir_all(dir.join("cases")).map_err(io(&dir.join("cases")))?;
+    write_atomic(&dir.join("study.json"), &study_json(&job.study)).map_err(io(dir))?;
     let skipped = mine.len() - pending.len();
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(t) = job.threads {

@@ -189,3 +189,107 @@ fn impossible_bars_and_missing_options_are_bad_input() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("g.toml") && err.contains("rowz"), "{err}");
 }
+
+/// Issue 14: work that cannot fit is refused before anything is allocated or written, by
+/// `sim`, `fit`, `sweep` and `converge` alike: exit 2, the message names the count, the limit
+/// and where it comes from (`--max-particles`, or the machine's memory by default).
+#[test]
+fn too_many_particles_are_refused_up_front_by_every_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = out.to_str().unwrap();
+    let cache = dir.path().join("cache");
+    let c = cache.to_str().unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let data = format!("{root}/data/series2.csv");
+    let study = format!("{root}/studies/bar_gap.toml");
+    let runs: Vec<Vec<&str>> = vec![
+        vec![
+            "--max-particles",
+            "100",
+            "sim",
+            "vfunnel",
+            "--mix",
+            "series2",
+            "--restraint",
+            "on",
+            "--dx",
+            "0.03",
+            "--out",
+            o,
+            "--quiet",
+        ],
+        vec![
+            "fit",
+            &data,
+            "--max-particles",
+            "100",
+            "--out",
+            o,
+            "--cache",
+            c,
+            "--quiet",
+        ],
+        vec![
+            "sweep",
+            &study,
+            "--max-particles",
+            "100",
+            "--out",
+            o,
+            "--quiet",
+        ],
+        vec![
+            "converge",
+            "vfunnel",
+            "--mix",
+            "series2",
+            "--restraint",
+            "on",
+            "--max-particles",
+            "100",
+            "--out",
+            o,
+            "--cache",
+            c,
+            "--quiet",
+        ],
+    ];
+    for args in runs {
+        let r = Command::new(env!("CARGO_BIN_EXE_calib"))
+            .args(&args)
+            .output()
+            .expect("calib runs");
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("more than the limit of 1.000e2 (--max-particles)"),
+            "{args:?}: {err}"
+        );
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    // the default limit comes from the machine's memory: 1 um spacing cannot fit anywhere
+    let r = Command::new(env!("CARGO_BIN_EXE_calib"))
+        .args([
+            "sim",
+            "vfunnel",
+            "--mix",
+            "series2",
+            "--restraint",
+            "on",
+            "--dx",
+            "0.0002",
+            "--out",
+            o,
+            "--quiet",
+        ])
+        .output()
+        .expect("calib runs");
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("of memory available") || err.contains("could not be read"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}

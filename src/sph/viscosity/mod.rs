@@ -33,6 +33,15 @@ impl<S: LinearSystem<Vec3>> LinearSystem<Vec3> for Relative<'_, S> {
     fn measure_finish(&self, sum: Real) -> Real {
         self.sys.measure_finish(sum) / self.bnorm
     }
+    fn has_coarse(&self) -> bool {
+        self.sys.has_coarse()
+    }
+    fn coarse(&mut self, r: &[Vec3]) {
+        self.sys.coarse(r)
+    }
+    fn coarse_term(&self, i: usize) -> Vec3 {
+        self.sys.coarse_term(i)
+    }
 }
 
 /// The implicit velocity solve shared by both viscous operators: `sys` is (M + dt K) with

@@ -15,10 +15,12 @@
 //! The initial guess is warm-started with last step's correction v - v* [Weiler2018, Sec. 4.3].
 
 use super::wall_slip::SlipBlock;
+use crate::sph::coarse::Coarse;
 use crate::sph::linsolve::{LinearSystem, Pcg};
 use crate::sph::neighbors::PairList;
 use crate::sph::reduce::CHUNK;
 use crate::sph::setup::ViscosityParams;
+use crate::sph::setup::ViscosityPreconditioner;
 use crate::sph::{Real, Sym3, Vec3};
 use rayon::prelude::*;
 
@@ -37,6 +39,9 @@ pub struct Weiler2018 {
     precond: Vec<Sym3>,
     rhs: Vec<Vec3>,
     pcg: Pcg<Vec3>,
+    coarse: Coarse,
+    /// Per chunk, max_i (trace of dt K_ii) / (3 m): the stiffness of the step's system.
+    stiffness: Vec<Real>,
 }
 
 /// Calibration of the discrete Laplacian. On particles of spacing `dx` the sum
@@ -109,6 +114,10 @@ pub struct ViscousSystem<'a> {
     /// walls. Where given, the wall block keeps the no-slip term's normal-normal part (so the
     /// wall still resists motion into it) and replaces its tangential part by the slip drag.
     pub wall_drag: &'a [SlipBlock],
+    /// The fluid positions (the coarse aggregates).
+    pub positions: &'a [Vec3],
+    /// The particle spacing, m (the coarse aggregates' size).
+    pub spacing: Real,
 }
 
 impl Weiler2018 {
@@ -136,13 +145,16 @@ impl Weiler2018 {
         let (rho, mu) = (sys.density, sys.viscosity);
         let slip = !sys.wall_drag.is_empty();
         let bf = params.boundary_factor;
+        self.stiffness.resize(nchunks, 0.0);
         // Pair coefficients and block-Jacobi preconditioner, chunk by chunk.
         self.kf
             .par_iter_mut()
             .zip(self.wall.par_chunks_mut(CHUNK))
             .zip(self.precond.par_chunks_mut(CHUNK))
+            .zip(self.stiffness.par_iter_mut())
             .enumerate()
-            .for_each(|(ci, ((kf, wall), pre))| {
+            .for_each(|(ci, (((kf, wall), pre), stiff))| {
+                *stiff = 0.0;
                 let fc = &sys.fluid.chunks[ci];
                 let bc = &sys.boundary.chunks[ci];
                 kf.clear();
@@ -190,17 +202,48 @@ impl Weiler2018 {
                     for (a, b) in d.0.iter_mut().zip(w.0) {
                         *a += b;
                     }
+                    *stiff = stiff.max((d.0[0] + d.0[1] + d.0[2]) / (3.0 * m) - 1.0);
                     *wslot = w;
                     *pslot =
                         d.inverse()
                             .unwrap_or(Sym3([1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]));
                 }
             });
+        let coarse = match params.preconditioner {
+            ViscosityPreconditioner::TwoLevel { min_stiffness }
+                if self.stiffness.iter().any(|&s| s > min_stiffness) =>
+            {
+                self.coarse.aggregate(sys.positions, sys.spacing);
+                let (kf, wall) = (&self.kf, &self.wall);
+                let ok = self.coarse.assemble(
+                    |i| {
+                        let mut d = wall[i];
+                        d.0[0] += m;
+                        d.0[1] += m;
+                        d.0[2] += m;
+                        d
+                    },
+                    |i, emit| {
+                        let (ci, l) = (i / CHUNK, i % CHUNK);
+                        let fc = &sys.fluid.chunks[ci];
+                        let (lo, hi) = (fc.offsets[l] as usize, fc.offsets[l + 1] as usize);
+                        for ((&j, &x), &k) in
+                            fc.j[lo..hi].iter().zip(&fc.x[lo..hi]).zip(&kf[ci][lo..hi])
+                        {
+                            emit(j as usize, x, k);
+                        }
+                    },
+                );
+                ok.then_some(&mut self.coarse)
+            }
+            _ => None,
+        };
         let mut op = Operator {
             sys,
             kf: &self.kf,
             wall: &self.wall,
             precond: &self.precond,
+            coarse,
         };
         super::solve_velocity(&mut op, &mut self.pcg, &mut self.rhs, m, params, v, dv)
     }
@@ -212,6 +255,7 @@ struct Operator<'a> {
     kf: &'a [Vec<Real>],
     wall: &'a [Sym3],
     precond: &'a [Sym3],
+    coarse: Option<&'a mut Coarse>,
 }
 
 impl LinearSystem<Vec3> for Operator<'_> {
@@ -252,6 +296,17 @@ impl LinearSystem<Vec3> for Operator<'_> {
     fn precondition(&self, i: usize, r: Vec3) -> Vec3 {
         self.precond[i].mul_vec(r)
     }
+    fn has_coarse(&self) -> bool {
+        self.coarse.is_some()
+    }
+    fn coarse(&mut self, r: &[Vec3]) {
+        if let Some(c) = self.coarse.as_mut() {
+            c.correct(r);
+        }
+    }
+    fn coarse_term(&self, i: usize) -> Vec3 {
+        self.coarse.as_ref().map_or(Vec3::ZERO, |c| c.term(i))
+    }
     // the convergence measure: the trait's default, |r|_2 (the caller divides by |b|_2)
 }
 
@@ -269,6 +324,103 @@ fn add_outer(d: &mut Sym3, x: Vec3, k: Real) {
 mod tests {
     use super::*;
     use crate::sph::kernel::CubicSpline;
+
+    /// The two-level preconditioner solves the same system as block Jacobi (to the
+    /// tolerance) in fewer iterations where the system is stiff: a 14 x 14 x 14 lattice,
+    /// mu = 1e4 Pa s, dt = 5 ms (dt K_ii / m about 900, the V-funnel's stiff regime).
+    #[test]
+    fn two_level_preconditioner_solves_the_same_system_in_fewer_iterations() {
+        use crate::sph::neighbors::{CellIndex, Grid};
+        use crate::sph::setup::ViscosityParams;
+        let (dx, n) = (0.01, 14);
+        let k = CubicSpline::new(1.3 * dx);
+        let mut x = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                for l in 0..n {
+                    x.push(Vec3::new(
+                        (i as Real + 0.5) * dx,
+                        (j as Real + 0.5) * dx,
+                        (l as Real + 0.5) * dx,
+                    ));
+                }
+            }
+        }
+        let len = n as Real * dx;
+        let grid = Grid::new(
+            Vec3::ZERO,
+            Vec3::new(len, len, len),
+            k.support_radius(),
+            [false; 3],
+        )
+        .unwrap();
+        let mut cells = CellIndex::default();
+        let (mut keys, mut perm) = (vec![], vec![]);
+        cells.sort(&grid, &x, &mut keys, &mut perm);
+        let xs: Vec<Vec3> = perm.iter().map(|&p| x[p as usize]).collect();
+        let np = xs.len();
+        let mut fl = PairList::default();
+        let mut d = vec![0.0; np];
+        fl.build(&grid, &k, &xs, &xs, &cells, true, &vec![1.0; np], &mut d);
+        let mut bl = PairList::default();
+        let empty = CellIndex {
+            cell_start: vec![0; grid.num_cells() + 1],
+        };
+        bl.build(&grid, &k, &xs, &[], &empty, false, &[], &mut vec![0.0; np]);
+        let rho0 = 2300.0;
+        let (rho, mu) = (vec![rho0; np], vec![1e4; np]);
+        let sys = ViscousSystem {
+            fluid: &fl,
+            boundary: &bl,
+            boundary_volume: &[],
+            mass: rho0 * dx * dx * dx,
+            density: &rho,
+            viscosity: &mu,
+            smoothing_length: k.smoothing_length(),
+            dt: 5e-3,
+            correction: 1.0,
+            wall_drag: &[],
+            positions: &xs,
+            spacing: dx,
+        };
+        // a velocity with smooth and rough parts
+        let v0: Vec<Vec3> = xs
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                Vec3::new(
+                    (20.0 * p[2]).sin() + 0.1 * ((i * 7919 % 13) as Real - 6.0),
+                    (30.0 * p[0]).cos(),
+                    0.05 * ((i * 104729 % 11) as Real - 5.0),
+                )
+            })
+            .collect();
+        let solve = |pre: ViscosityPreconditioner| {
+            let params = ViscosityParams {
+                tolerance: 1e-9,
+                preconditioner: pre,
+                ..ViscosityParams::default()
+            };
+            let (mut v, mut dv) = (v0.clone(), vec![Vec3::ZERO; np]);
+            let (it, res) = Weiler2018::default().solve(&sys, &params, &mut v, &mut dv);
+            assert!(res <= 1e-9, "{pre:?}: residual {res} after {it}");
+            (it, v)
+        };
+        let (it_j, v_j) = solve(ViscosityPreconditioner::BlockJacobi);
+        let (it_c, v_c) = solve(ViscosityPreconditioner::TwoLevel { min_stiffness: 1.0 });
+        let scale = v_j.iter().map(|v| v.norm2()).sum::<Real>().sqrt();
+        let diff = v_j
+            .iter()
+            .zip(&v_c)
+            .map(|(a, b)| (*a - *b).norm2())
+            .sum::<Real>()
+            .sqrt();
+        assert!(diff <= 1e-7 * scale, "solutions differ: {diff} vs {scale}");
+        assert!(
+            (it_c as Real) < 0.7 * it_j as Real,
+            "two-level {it_c} iterations against block Jacobi {it_j}"
+        );
+    }
 
     #[test]
     fn lattice_correction_values() {

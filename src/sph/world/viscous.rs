@@ -204,6 +204,8 @@ impl World {
                         dt,
                         correction: vs.lattice_correction,
                         wall_drag: &drag,
+                        positions: &self.fluid.x,
+                        spacing: self.spacing,
                     };
                     let dv = self.fluid.warm.vector_mut(vs.warm);
                     vs.laplacian
