@@ -107,16 +107,7 @@ pub fn exit_code(e: &anyhow::Error) -> ExitCode {
         {
             return ExitCode::from(2);
         }
-        // a ConcreteError is transparent over its CaseError, so the chain skips the latter
-        let case = match cause.downcast_ref::<crate::concrete::ConcreteError>() {
-            Some(crate::concrete::ConcreteError::Geometry(_)) => return ExitCode::from(2),
-            Some(crate::concrete::ConcreteError::Case(c)) => Some(c),
-            None => cause.downcast_ref::<CaseError>(),
-        };
-        if let Some(CaseError::Scene(_)) = case {
-            return ExitCode::from(2);
-        }
-        let sph = match case {
+        let sph = match cause.downcast_ref::<CaseError>() {
             Some(CaseError::Sph(s)) => Some(s),
             _ => cause.downcast_ref::<SphError>(),
         };

@@ -41,6 +41,7 @@ pub mod penetration;
 mod primitives;
 pub mod schema;
 mod solver;
+mod solver_kinds;
 pub mod validate;
 
 pub use construct::Material;

@@ -9,6 +9,8 @@ use crate::rheology::RheologyConfig;
 use crate::sph::Real;
 use serde::{Deserialize, Serialize};
 
+pub use super::solver_kinds::{IntegratorKind, ViscosityOperatorKind, ViscosityPreconditionerKind};
+
 /// A 3-vector as written in the file, `[x, y, z]`.
 pub type V3 = [Real; 3];
 
@@ -191,54 +193,6 @@ pub enum ParticleMass {
     FillVolume,
     /// rho0 dx^3 per particle: the mass then depends on how many lattice points fit.
     Lattice,
-}
-
-/// The pressure integrator, `solver.integrator`.
-#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum IntegratorKind {
-    /// Divergence-free SPH [BK17] (the default).
-    #[default]
-    Dfsph,
-    /// Weakly compressible SPH with delta-SPH, the independent reference.
-    Wcsph,
-}
-
-/// `[solver] viscosity_operator`.
-#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum ViscosityOperatorKind {
-    /// The [Weiler2018] Laplacian (the default).
-    #[default]
-    Laplacian,
-    /// The divergence of the rheology's stress through the corrected strain-rate operator.
-    StressDivergence,
-    /// The symmetric SPH divergence of the rheology's stress, by deferred correction on the
-    /// [Weiler2018] Laplacian solve (`sph::viscosity::deferred_stress`).
-    StressDivergenceDeferred,
-}
-
-/// `[solver] viscosity_preconditioner`.
-#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum ViscosityPreconditionerKind {
-    /// The 3x3 diagonal block of each particle (the default).
-    #[default]
-    BlockJacobi,
-    /// Block Jacobi plus an aggregate coarse-grid correction on stiff steps
-    /// (`sph::coarse`; the Laplacian operator only).
-    TwoLevel,
-}
-
-impl ViscosityOperatorKind {
-    /// Whether `[solver] viscosity_stabilisation` applies.
-    pub fn takes_stabilisation(self) -> bool {
-        matches!(
-            self,
-            ViscosityOperatorKind::StressDivergence
-                | ViscosityOperatorKind::StressDivergenceDeferred
-        )
-    }
 }
 
 /// `[solver]`: every key is optional; an omitted key takes the solver's default
