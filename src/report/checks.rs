@@ -70,8 +70,18 @@ pub use crate::concrete::PAPER_LBOX_PARTICLES;
 /// The checks of spec section 7 on `inp`.
 pub fn checks(inp: &ReportInputs) -> Vec<Check> {
     let mut out = Vec::new();
+    vfunnel_checks(inp, &mut out);
+    fit_checks(&inp.vfunnel, &mut out);
+    lbox_checks(inp, &mut out);
+    if let Some(h) = &inp.heat_map {
+        out.push(theta_phi_check(h));
+    }
+    out
+}
+
+/// The V-funnel curves against the data: each series, then series 1 against series 2.
+fn vfunnel_checks(inp: &ReportInputs, out: &mut Vec<Check>) {
     let vf = |m: &str| inp.vfunnel.iter().find(|s| s.mix == m);
-    let lb = |m: &str, c: u32| inp.lbox.iter().find(|s| s.mix == m && s.columns == c);
     if let Some(s) = vf("series1") {
         let worst = rms_rel(&s.b, &s.data, s.fill_mass_kg)
             .zip(rms_rel(&s.nb, &s.data, s.fill_mass_kg))
@@ -135,7 +145,11 @@ pub fn checks(inp: &ReportInputs) -> Vec<Check> {
             0.3,
         ));
     }
-    for s in &inp.vfunnel {
+}
+
+/// The fitted a and b of each series against Table 2.
+fn fit_checks(vfunnel: &[VfunnelSeries], out: &mut Vec<Check>) {
+    for s in vfunnel {
         if let Some(f) = &s.fit {
             for (p, v, se, table) in [
                 ("a", f.a_pa, f.se_a_pa, f.table_a_pa),
@@ -163,12 +177,21 @@ pub fn checks(inp: &ReportInputs) -> Vec<Check> {
             }
         }
     }
-    let scale = |s: &LboxSeries| PAPER_LBOX_PARTICLES / s.fluid_particles.max(1) as f64;
+}
+
+/// The factor that scales a series' Delta N to the paper's particle count.
+fn lbox_scale(s: &LboxSeries) -> f64 {
+    PAPER_LBOX_PARTICLES / s.fluid_particles.max(1) as f64
+}
+
+/// The L-box Delta N curves: series 2 at 2 and 3 columns, then series 1 against series 2.
+fn lbox_checks(inp: &ReportInputs, out: &mut Vec<Check>) {
+    let lb = |m: &str, c: u32| inp.lbox.iter().find(|s| s.mix == m && s.columns == c);
     if let Some(s2) = lb("series2", 2) {
         out.push(check(
             "lbox.series2.c2.max_delta_n",
             "L-box series 2, 2 columns: max Delta N (scaled to the paper's 12,980 particles)",
-            max_of(&s2.delta_n).map(|(m, _)| m * scale(s2)),
+            max_of(&s2.delta_n).map(|(m, _)| m * lbox_scale(s2)),
             "particles",
             "up to about 50 (Fig. 15)",
             "25 to 100",
@@ -194,92 +217,103 @@ pub fn checks(inp: &ReportInputs) -> Vec<Check> {
         ));
     }
     if let (Some(s2), Some(s3)) = (lb("series2", 2), lb("series2", 3)) {
-        // crossing: the first time after 1.0 s from which 3 columns stay above 2 columns
-        let t = &s3.delta_n.time_s;
-        let above: Vec<bool> = t
-            .iter()
-            .map(|&x| s3.delta_n.at(x) * scale(s3) > s2.delta_n.at(x) * scale(s2))
-            .collect();
-        let cross = (0..t.len())
-            .filter(|&k| t[k] >= 1.0)
-            .find(|&k| above[k..].iter().all(|&a| a))
-            .map(|k| t[k])
-            .or_else(|| t.last().copied());
-        out.push(check(
-            "lbox.series2.crossing_time",
-            "L-box series 2: the time after 1.0 s from which the 3-column Delta N stays above the \
-             2-column curve (the run's end if it never does)",
-            cross,
-            "s",
-            "below after 1.0 s, above after about 1.8 s (Fig. 15)",
-            "1.4 to 2.2 s",
-            |m| (1.4..=2.2).contains(&m),
-            0.3,
-        ));
-        let end2 = s2.delta_n.value.last().copied().unwrap_or(0.0) * scale(s2);
-        let end3 = s3.delta_n.value.last().copied().unwrap_or(0.0) * scale(s3);
-        out.push(check(
-            "lbox.series2.final_ratio",
-            "L-box series 2: final Delta N, 3 columns over 2 columns (the 2-column value floored \
-             at 1 particle)",
-            Some(end3 / end2.max(1.0)),
-            "-",
-            "about 4 (Fig. 15)",
-            "2 to 8",
-            |m| (2.0..=8.0).contains(&m),
-            1.0,
-        ));
+        lbox_columns_checks(s2, s3, out);
     }
     if let (Some(s1), Some(s2)) = (lb("series1", 2), lb("series2", 2)) {
-        let m1 = max_of(&s1.delta_n).map(|v| v.0 * scale(s1));
-        let m2 = max_of(&s2.delta_n).map(|v| v.0 * scale(s2));
-        out.push(check(
-            "lbox.series1.small",
-            "L-box, 2 columns: series 1's max Delta N is smaller than series 2's",
-            m1.zip(m2).map(|(a, b)| b - a),
-            "particles (series 2 minus series 1, scaled)",
-            "series 1 small (Fig. 14)",
-            "> 0",
-            |m| m > 0.0,
-            10.0,
-        ));
-        let d1 = s1.front_nb_m.at(0.5);
-        let d2 = s2.front_nb_m.at(0.6);
-        out.push(check(
-            "lbox.flow_distance",
-            "Flow distance of series 1 at 0.5 s over that of series 2 at 0.6 s",
-            (d2 > 0.0).then(|| d1 / d2),
-            "-",
-            "about equal (Sec. 5)",
-            "0.8 to 1.25",
-            |m| (0.8..=1.25).contains(&m),
-            0.1,
-        ));
+        lbox_series_checks(s1, s2, out);
     }
-    if let Some(h) = &inp.heat_map {
-        // the restraint matters more at larger theta_f and phi: rank correlation of max dN
-        // with theta_f + phi over the grid
-        let mut pts = Vec::new();
-        for (i, &th) in h.theta_f_rad.iter().enumerate() {
-            for (j, &ph) in h.phi_rad.iter().enumerate() {
-                if let Some(Some(v)) = h.max_delta_n.get(i).and_then(|c| c.get(j)) {
-                    pts.push((th + ph, *v));
-                }
+}
+
+/// Series 2 at 3 columns (`s3`) against 2 columns (`s2`): the crossing time and the final ratio.
+fn lbox_columns_checks(s2: &LboxSeries, s3: &LboxSeries, out: &mut Vec<Check>) {
+    // crossing: the first time after 1.0 s from which 3 columns stay above 2 columns
+    let t = &s3.delta_n.time_s;
+    let above: Vec<bool> = t
+        .iter()
+        .map(|&x| s3.delta_n.at(x) * lbox_scale(s3) > s2.delta_n.at(x) * lbox_scale(s2))
+        .collect();
+    let cross = (0..t.len())
+        .filter(|&k| t[k] >= 1.0)
+        .find(|&k| above[k..].iter().all(|&a| a))
+        .map(|k| t[k])
+        .or_else(|| t.last().copied());
+    out.push(check(
+        "lbox.series2.crossing_time",
+        "L-box series 2: the time after 1.0 s from which the 3-column Delta N stays above the \
+         2-column curve (the run's end if it never does)",
+        cross,
+        "s",
+        "below after 1.0 s, above after about 1.8 s (Fig. 15)",
+        "1.4 to 2.2 s",
+        |m| (1.4..=2.2).contains(&m),
+        0.3,
+    ));
+    let end2 = s2.delta_n.value.last().copied().unwrap_or(0.0) * lbox_scale(s2);
+    let end3 = s3.delta_n.value.last().copied().unwrap_or(0.0) * lbox_scale(s3);
+    out.push(check(
+        "lbox.series2.final_ratio",
+        "L-box series 2: final Delta N, 3 columns over 2 columns (the 2-column value floored \
+         at 1 particle)",
+        Some(end3 / end2.max(1.0)),
+        "-",
+        "about 4 (Fig. 15)",
+        "2 to 8",
+        |m| (2.0..=8.0).contains(&m),
+        1.0,
+    ));
+}
+
+/// Series 1 against series 2 at 2 columns: max Delta N and the flow distance.
+fn lbox_series_checks(s1: &LboxSeries, s2: &LboxSeries, out: &mut Vec<Check>) {
+    let m1 = max_of(&s1.delta_n).map(|v| v.0 * lbox_scale(s1));
+    let m2 = max_of(&s2.delta_n).map(|v| v.0 * lbox_scale(s2));
+    out.push(check(
+        "lbox.series1.small",
+        "L-box, 2 columns: series 1's max Delta N is smaller than series 2's",
+        m1.zip(m2).map(|(a, b)| b - a),
+        "particles (series 2 minus series 1, scaled)",
+        "series 1 small (Fig. 14)",
+        "> 0",
+        |m| m > 0.0,
+        10.0,
+    ));
+    let d1 = s1.front_nb_m.at(0.5);
+    let d2 = s2.front_nb_m.at(0.6);
+    out.push(check(
+        "lbox.flow_distance",
+        "Flow distance of series 1 at 0.5 s over that of series 2 at 0.6 s",
+        (d2 > 0.0).then(|| d1 / d2),
+        "-",
+        "about equal (Sec. 5)",
+        "0.8 to 1.25",
+        |m| (0.8..=1.25).contains(&m),
+        0.1,
+    ));
+}
+
+/// The theta_f-phi study: max Delta N grows with the angles.
+fn theta_phi_check(h: &HeatMap) -> Check {
+    // the restraint matters more at larger theta_f and phi: rank correlation of max dN
+    // with theta_f + phi over the grid
+    let mut pts = Vec::new();
+    for (i, &th) in h.theta_f_rad.iter().enumerate() {
+        for (j, &ph) in h.phi_rad.iter().enumerate() {
+            if let Some(Some(v)) = h.max_delta_n.get(i).and_then(|c| c.get(j)) {
+                pts.push((th + ph, *v));
             }
         }
-        out.push(check(
-            "theta_phi.trend",
-            "Max Delta N grows with the contact and friction angles (theta_f + phi; 0 when max \
-             Delta N does not vary over the grid)",
-            (pts.len() >= 3).then(|| spearman(&pts).unwrap_or(0.0)),
-            "- (Spearman rank correlation)",
-            "considerable effect at larger theta_f and phi (abstract)",
-            "> 0",
-            |m| m > 0.0,
-            0.3,
-        ));
     }
-    out
+    check(
+        "theta_phi.trend",
+        "Max Delta N grows with the contact and friction angles (theta_f + phi; 0 when max \
+         Delta N does not vary over the grid)",
+        (pts.len() >= 3).then(|| spearman(&pts).unwrap_or(0.0)),
+        "- (Spearman rank correlation)",
+        "considerable effect at larger theta_f and phi (abstract)",
+        "> 0",
+        |m| m > 0.0,
+        0.3,
+    )
 }
 
 impl LboxSeries {

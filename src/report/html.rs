@@ -1,6 +1,6 @@
 //! index.html: one self-contained file (inline SVG and CSS, no scripts, no network).
 
-use super::{fmt_opt, Report};
+use super::{fmt_opt, HeatMap, Report, ReportInputs};
 use crate::output::plot::{heat_map, line_chart, mass_time, Line};
 
 fn esc(s: &str) -> String {
@@ -12,11 +12,32 @@ fn esc(s: &str) -> String {
 
 /// The whole page.
 pub fn render(r: &Report) -> String {
+    let inp = &r.inputs;
+    let mut body = header(r);
+    body += &checks_table(r);
+    body += &vfunnel_figures(inp);
+    if inp.vfunnel.iter().any(|s| s.fit.is_some()) {
+        body += &fits_table(inp);
+    }
+    if !inp.lbox.is_empty() {
+        body += &lbox_figures(inp);
+    }
+    if let Some(h) = &inp.heat_map {
+        body += &heat_map_figure(h);
+    }
+    if !inp.convergence.is_empty() {
+        body += &convergence_tables(inp);
+    }
+    body += &stages_table(inp);
+    page(&r.provenance.profile, &body)
+}
+
+/// The title, provenance line and score.
+fn header(r: &Report) -> String {
     let p = &r.provenance;
     let inp = &r.inputs;
     let passed = r.checks.iter().filter(|c| c.pass).count();
-    let mut body = String::new();
-    body += &format!(
+    format!(
         "<h1>calib reproduction report: Li et al. (2019)</h1>\n<p class=\"prov\">Profile <b>{}</b> \
          (dx = {} m) &#183; calib {} (commit {}) &#183; {} &#183; {} &#183; {} threads \
          &#183; {:.0} s in all</p>\n<p class=\"score\">{passed} of {} checks reproduce the \
@@ -30,8 +51,12 @@ pub fn render(r: &Report) -> String {
         p.threads,
         p.total_wall_s,
         r.checks.len()
-    );
-    // checks
+    )
+}
+
+/// The checks, one row each.
+fn checks_table(r: &Report) -> String {
+    let mut body = String::new();
     body += "<h2>Checks</h2>\n<table><tr><th>claim</th><th>measured</th><th>paper</th>\
              <th>tolerance</th><th>result</th></tr>\n";
     for c in &r.checks {
@@ -47,7 +72,12 @@ pub fn render(r: &Report) -> String {
         );
     }
     body += "</table>\n";
-    // V-funnel
+    body
+}
+
+/// The mass-time figure of each V-funnel series (Fig. 9).
+fn vfunnel_figures(inp: &ReportInputs) -> String {
+    let mut body = String::new();
     body += "<h2>V-funnel: outflow mass against time (Fig. 9)</h2>\n<div class=\"row\">\n";
     for s in &inp.vfunnel {
         body += &format!(
@@ -63,115 +93,133 @@ pub fn render(r: &Report) -> String {
         );
     }
     body += "</div>\n";
-    // fits
-    if inp.vfunnel.iter().any(|s| s.fit.is_some()) {
-        body += "<h2>Fitted restraint parameters</h2>\n<table><tr><th>mix</th><th>a [Pa]</th>\
-                 <th>b [Pa]</th><th>corr(a, b)</th><th>Table 2 a, b [Pa]</th><th>RMS residual \
-                 [kg]</th><th>evaluations</th><th>identifiability</th></tr>\n";
-        for s in &inp.vfunnel {
-            if let Some(f) = &s.fit {
-                let pm = |v: f64, se: Option<f64>| match se {
-                    Some(e) => format!("{v:.0} &#177; {e:.0}"),
-                    None => format!("{v:.0} (no SE)"),
-                };
-                body += &format!(
-                    "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}, {}</td><td>{:.4}</td>\
-                     <td>{}</td><td>{}</td></tr>\n",
-                    esc(&s.mix),
-                    pm(f.a_pa, f.se_a_pa),
-                    pm(f.b_pa, f.se_b_pa),
-                    fmt_opt(f.correlation),
-                    f.table_a_pa,
-                    f.table_b_pa,
-                    f.cost_kg,
-                    f.evaluations,
-                    esc(&f.identifiability)
-                );
-            }
-        }
-        body += "</table>\n";
-    }
-    // L-box
-    if !inp.lbox.is_empty() {
-        body += "<h2>L-box: Delta N(t) = N<sub>pass,nb</sub> - N<sub>pass,b</sub> (Figs. 14-15)</h2>\n<div class=\"row\">\n";
-        let mut mixes: Vec<&str> = inp.lbox.iter().map(|s| s.mix.as_str()).collect();
-        mixes.dedup();
-        for m in mixes {
-            let lines: Vec<Line<'_>> = inp
-                .lbox
-                .iter()
-                .filter(|s| s.mix == m)
-                .enumerate()
-                .map(|(k, s)| Line {
-                    label: if s.columns == 2 {
-                        "2 columns"
-                    } else if s.columns == 3 {
-                        "3 columns"
-                    } else {
-                        "other columns"
-                    },
-                    points: s.delta_n.points(),
-                    colour: 1 + k,
-                    markers: false,
-                    dashed: false,
-                })
-                .collect();
+    body
+}
+
+/// The fitted a, b of each series that has a fit.
+fn fits_table(inp: &ReportInputs) -> String {
+    let mut body = String::new();
+    body += "<h2>Fitted restraint parameters</h2>\n<table><tr><th>mix</th><th>a [Pa]</th>\
+             <th>b [Pa]</th><th>corr(a, b)</th><th>Table 2 a, b [Pa]</th><th>RMS residual \
+             [kg]</th><th>evaluations</th><th>identifiability</th></tr>\n";
+    for s in &inp.vfunnel {
+        if let Some(f) = &s.fit {
+            let pm = |v: f64, se: Option<f64>| match se {
+                Some(e) => format!("{v:.0} &#177; {e:.0}"),
+                None => format!("{v:.0} (no SE)"),
+            };
             body += &format!(
-                "<figure>{}<figcaption>{} ({} particles; the paper used 12,980)</figcaption></figure>\n",
-                line_chart(
-                    &format!("L-box Delta N, {m}"),
-                    "time since opening [s]",
-                    "Delta N [particles]",
-                    &lines
-                ),
-                esc(m),
-                inp.lbox.iter().find(|s| s.mix == m).map_or(0, |s| s.fluid_particles)
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}, {}</td><td>{:.4}</td>\
+                 <td>{}</td><td>{}</td></tr>\n",
+                esc(&s.mix),
+                pm(f.a_pa, f.se_a_pa),
+                pm(f.b_pa, f.se_b_pa),
+                fmt_opt(f.correlation),
+                f.table_a_pa,
+                f.table_b_pa,
+                f.cost_kg,
+                f.evaluations,
+                esc(&f.identifiability)
             );
         }
-        body += "</div>\n";
     }
-    if let Some(h) = &inp.heat_map {
+    body += "</table>\n";
+    body
+}
+
+/// The Delta N figure of each L-box series (Figs. 14-15).
+fn lbox_figures(inp: &ReportInputs) -> String {
+    let mut body = String::new();
+    body += "<h2>L-box: Delta N(t) = N<sub>pass,nb</sub> - N<sub>pass,b</sub> (Figs. 14-15)</h2>\n<div class=\"row\">\n";
+    let mut mixes: Vec<&str> = inp.lbox.iter().map(|s| s.mix.as_str()).collect();
+    mixes.dedup();
+    for m in mixes {
+        let lines: Vec<Line<'_>> = inp
+            .lbox
+            .iter()
+            .filter(|s| s.mix == m)
+            .enumerate()
+            .map(|(k, s)| Line {
+                label: if s.columns == 2 {
+                    "2 columns"
+                } else if s.columns == 3 {
+                    "3 columns"
+                } else {
+                    "other columns"
+                },
+                points: s.delta_n.points(),
+                colour: 1 + k,
+                markers: false,
+                dashed: false,
+            })
+            .collect();
         body += &format!(
-            "<h2>Max Delta N over theta_f and phi ({})</h2>\n<figure>{}</figure>\n",
-            esc(&h.mix),
-            heat_map(
-                "max Delta N [particles]",
-                "theta_f [rad]",
-                "phi [rad]",
-                &h.theta_f_rad,
-                &h.phi_rad,
-                &h.max_delta_n
-            )
+            "<figure>{}<figcaption>{} ({} particles; the paper used 12,980)</figcaption></figure>\n",
+            line_chart(
+                &format!("L-box Delta N, {m}"),
+                "time since opening [s]",
+                "Delta N [particles]",
+                &lines
+            ),
+            esc(m),
+            inp.lbox.iter().find(|s| s.mix == m).map_or(0, |s| s.fluid_particles)
         );
     }
-    if !inp.convergence.is_empty() {
-        body += "<h2>V-funnel: convergence under refinement (restraint on)</h2>\n";
-        for c in &inp.convergence {
-            let rows = crate::converge::output::table(c);
-            body += &format!(
-                "<h3>{} (spacings {} m)</h3>\n<table>\n",
-                esc(&c.mix),
-                c.ladder_m
-                    .iter()
-                    .map(|d| d.to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            );
-            for (k, row) in rows.iter().enumerate() {
-                let tag = if k == 0 { "th" } else { "td" };
-                body += "<tr>";
-                for cell in row {
-                    body += &format!("<{tag}>{}</{tag}>", esc(cell));
-                }
-                body += "</tr>\n";
+    body += "</div>\n";
+    body
+}
+
+/// The max Delta N heat map over theta_f and phi.
+fn heat_map_figure(h: &HeatMap) -> String {
+    format!(
+        "<h2>Max Delta N over theta_f and phi ({})</h2>\n<figure>{}</figure>\n",
+        esc(&h.mix),
+        heat_map(
+            "max Delta N [particles]",
+            "theta_f [rad]",
+            "phi [rad]",
+            &h.theta_f_rad,
+            &h.phi_rad,
+            &h.max_delta_n
+        )
+    )
+}
+
+/// The convergence table and figure of each V-funnel ladder.
+fn convergence_tables(inp: &ReportInputs) -> String {
+    let mut body = String::new();
+    body += "<h2>V-funnel: convergence under refinement (restraint on)</h2>\n";
+    for c in &inp.convergence {
+        let rows = crate::converge::output::table(c);
+        body += &format!(
+            "<h3>{} (spacings {} m)</h3>\n<table>\n",
+            esc(&c.mix),
+            c.ladder_m
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        for (k, row) in rows.iter().enumerate() {
+            let tag = if k == 0 { "th" } else { "td" };
+            body += "<tr>";
+            for cell in row {
+                body += &format!("<{tag}>{}</{tag}>", esc(cell));
             }
-            body += &format!(
-                "</table>\n<figure>{}</figure>\n",
-                crate::converge::output::svg(c)
-            );
+            body += "</tr>\n";
         }
-        body += &format!("<p class=\"prov\">{}</p>\n", esc(&crate::converge::rules()));
+        body += &format!(
+            "</table>\n<figure>{}</figure>\n",
+            crate::converge::output::svg(c)
+        );
     }
+    body += &format!("<p class=\"prov\">{}</p>\n", esc(&crate::converge::rules()));
+    body
+}
+
+/// The wall time and status of each stage.
+fn stages_table(inp: &ReportInputs) -> String {
+    let mut body = String::new();
     body += "<h2>Stages</h2>\n<table><tr><th>stage</th><th>wall [s]</th><th>status</th></tr>\n";
     for s in &inp.stages {
         body += &format!(
@@ -182,6 +230,11 @@ pub fn render(r: &Report) -> String {
         );
     }
     body += "</table>\n";
+    body
+}
+
+/// The page around `body`: head, style.
+fn page(profile: &str, body: &str) -> String {
     format!(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"/>\
          <title>calib report ({})</title>\n<style>\nbody{{font-family:sans-serif;margin:2em;\
@@ -191,6 +244,6 @@ pub fn render(r: &Report) -> String {
          .row{{display:flex;flex-wrap:wrap;gap:1em}}\nfigure{{margin:0}}\n\
          figcaption{{font-size:13px;max-width:640px}}\n.score{{font-size:18px}}\n\
          .prov{{color:#444}}\n</style></head>\n<body>\n{body}</body></html>\n",
-        esc(&p.profile)
+        esc(profile)
     )
 }
