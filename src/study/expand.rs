@@ -1,5 +1,6 @@
 //! The steps of a study's expansion: the base case from `[base]`, parameter paths and their
-//! aliases, setting a value by path in the case's JSON, ranges of values.
+//! aliases, setting a value by path in the case's JSON, ranges of values; the stages of
+//! `Study::expand` (name, output times, `base.set`, the groups' rows, the keyed cases).
 
 use super::*;
 
@@ -242,4 +243,245 @@ pub(super) fn range_values(r: &RangeSpec) -> Result<Vec<Value>, String> {
             }
         })
         .collect())
+}
+
+/// A case's settings from the groups: (key for messages, parameter path, value, parameter name).
+pub(super) type Row = Vec<(String, String, Value, String)>;
+
+/// An axis of a group: (parameter name, parameter path, values).
+type Axis = (String, String, Vec<Value>);
+
+/// The study's name: `name`, or the file's stem; it names the results folder.
+pub(super) fn study_name(
+    sf: &StudyFile,
+    stem: &str,
+    bad: &dyn Fn(&str, String) -> StudyError,
+) -> Result<String, StudyError> {
+    let name = sf.name.clone().unwrap_or_else(|| stem.to_string());
+    if name.is_empty()
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
+        || name.starts_with('.')
+    {
+        return Err(bad(
+            "name",
+            format!("= {name:?}: expected letters, digits, `_`, `-` or `.` (it names the results folder)"),
+        ));
+    }
+    Ok(name)
+}
+
+/// `outputs.delta_n_at_s` and `outputs.front_at_s`: times >= 0 s.
+pub(super) fn check_output_times(
+    outputs: &OutputsSpec,
+    bad: &dyn Fn(&str, String) -> StudyError,
+) -> Result<(), StudyError> {
+    for (k, t) in outputs
+        .delta_n_at_s
+        .iter()
+        .map(|t| ("outputs.delta_n_at_s", t))
+        .chain(outputs.front_at_s.iter().map(|t| ("outputs.front_at_s", t)))
+    {
+        if !(t.is_finite() && *t >= 0.0) {
+            return Err(bad(k, format!("contains {t}: expected times >= 0 s")));
+        }
+    }
+    Ok(())
+}
+
+/// The base case's JSON with `base.set` applied (it applies to every case).
+pub(super) fn base_with_set(
+    base: &ConcreteCase,
+    set: &std::collections::BTreeMap<String, toml::Value>,
+    book: &MixBook,
+    bad: &dyn Fn(&str, String) -> StudyError,
+) -> Result<Value, StudyError> {
+    let mut base_json = serde_json::to_value(base).expect("cases serialise");
+    let base_set: Vec<(String, String, Value)> = set
+        .iter()
+        .map(|(k, v)| {
+            let path = resolve_param(k).map_err(|m| bad(&format!("base.set.{k}"), m))?;
+            Ok((format!("base.set.{k}"), path, to_json(v)))
+        })
+        .collect::<Result<_, StudyError>>()?;
+    apply(&mut base_json, &base_set, book, bad)?;
+    Ok(base_json)
+}
+
+/// The groups' axes -> the parameters in order of appearance and one row per case (one empty
+/// row without groups).
+pub(super) fn group_rows(
+    groups: &[GroupSpec],
+    bad: &dyn Fn(&str, String) -> StudyError,
+) -> Result<(Vec<String>, Vec<Row>), StudyError> {
+    let mut params: Vec<String> = vec![];
+    let mut rows: Vec<Row> = vec![];
+    if groups.is_empty() {
+        rows.push(vec![]);
+    }
+    for (gi, g) in groups.iter().enumerate() {
+        let gkey = format!("group[{}]", gi + 1);
+        if g.axis.is_empty() {
+            return Err(bad(
+                &gkey,
+                "has no axis: expected at least one `axis`".into(),
+            ));
+        }
+        let axes = group_axes(&gkey, &g.axis, &mut params, bad)?;
+        for combo in combinations(&gkey, g.combine, &axes, bad)? {
+            rows.push(
+                axes.iter()
+                    .zip(&combo)
+                    .enumerate()
+                    .map(|(ai, ((name, path, vals), &k))| {
+                        (
+                            format!("{gkey}.axis[{}] ({name})", ai + 1),
+                            path.clone(),
+                            vals[k].clone(),
+                            name.clone(),
+                        )
+                    })
+                    .collect(),
+            );
+        }
+    }
+    Ok((params, rows))
+}
+
+/// A group's axes with their values; adds new parameter names to `params`.
+fn group_axes(
+    gkey: &str,
+    axis: &[AxisSpec],
+    params: &mut Vec<String>,
+    bad: &dyn Fn(&str, String) -> StudyError,
+) -> Result<Vec<Axis>, StudyError> {
+    let mut axes: Vec<Axis> = vec![];
+    for (ai, a) in axis.iter().enumerate() {
+        let akey = format!("{gkey}.axis[{}] ({})", ai + 1, a.param);
+        let path = resolve_param(&a.param).map_err(|m| bad(&akey, m))?;
+        if axes.iter().any(|(_, p, _)| *p == path) {
+            return Err(bad(
+                &akey,
+                "appears twice in this group: expected one axis per parameter".into(),
+            ));
+        }
+        let values = match (&a.values, &a.range) {
+            (Some(v), None) => {
+                if v.is_empty() {
+                    return Err(bad(
+                        &format!("{akey}.values"),
+                        "is empty: expected at least one value".into(),
+                    ));
+                }
+                v.iter().map(to_json).collect()
+            }
+            (None, Some(r)) => range_values(r).map_err(|m| bad(&format!("{akey}.range"), m))?,
+            _ => {
+                return Err(bad(
+                    &akey,
+                    "expected exactly one of `values` or `range`".into(),
+                ))
+            }
+        };
+        if !params.contains(&a.param) {
+            params.push(a.param.clone());
+        }
+        axes.push((a.param.clone(), path, values));
+    }
+    Ok(axes)
+}
+
+/// The value indices of each case of a group: zipped (equal lengths) or the grid, first axis
+/// slowest.
+fn combinations(
+    gkey: &str,
+    combine: Combine,
+    axes: &[Axis],
+    bad: &dyn Fn(&str, String) -> StudyError,
+) -> Result<Vec<Vec<usize>>, StudyError> {
+    Ok(match combine {
+        Combine::Zip => {
+            let n = axes[0].2.len();
+            if let Some((name, _, v)) = axes.iter().find(|a| a.2.len() != n) {
+                return Err(bad(
+                    &format!("{gkey}.axis ({name})"),
+                    format!(
+                        "has {} values, but combine = \"zip\" expects every axis to have {n} (as {})",
+                        v.len(),
+                        axes[0].0
+                    ),
+                ));
+            }
+            (0..n).map(|k| vec![k; axes.len()]).collect()
+        }
+        Combine::Grid => {
+            let mut c: Vec<Vec<usize>> = vec![vec![]];
+            for a in axes {
+                c = c
+                    .into_iter()
+                    .flat_map(|pre| {
+                        (0..a.2.len()).map(move |k| {
+                            let mut p = pre.clone();
+                            p.push(k);
+                            p
+                        })
+                    })
+                    .collect();
+            }
+            c
+        }
+    })
+}
+
+/// Each row applied to the base: the cases in order, each scene built (impossible geometry is
+/// an error of the study file) and keyed; a case equal to an earlier one is dropped.
+pub(super) fn keyed_cases(
+    rows: Vec<Row>,
+    params: &[String],
+    base_json: &Value,
+    book: &MixBook,
+    restraint: RestraintMode,
+    bad: &dyn Fn(&str, String) -> StudyError,
+) -> Result<Vec<StudyCase>, StudyError> {
+    let mut cases: Vec<StudyCase> = vec![];
+    let mut seen = std::collections::BTreeSet::new();
+    for row in rows {
+        let mut json = base_json.clone();
+        let set: Vec<(String, String, Value)> = row
+            .iter()
+            .map(|(k, p, v, _)| (k.clone(), p.clone(), v.clone()))
+            .collect();
+        let case = apply(&mut json, &set, book, bad)?;
+        let label: Vec<Param> = params
+            .iter()
+            .map(|n| Param {
+                name: n.clone(),
+                value: row
+                    .iter()
+                    .find(|r| &r.3 == n)
+                    .map(|r| r.2.clone())
+                    .unwrap_or(Value::Null),
+            })
+            .collect();
+        let mut sc = StudyCase {
+            index: cases.len(),
+            key: String::new(),
+            params: label,
+            case,
+        };
+        // impossible geometry (bars wider than the box, ...) is an error of the study file
+        sc.case.scene().map_err(|e| {
+            let key = row
+                .first()
+                .map(|r| r.0.clone())
+                .unwrap_or_else(|| "base".into());
+            bad(&key, format!("case {} ({}): {e}", sc.index + 1, sc.label()))
+        })?;
+        sc.key = StudyCase::key_of(&sc.case, restraint);
+        if seen.insert(sc.key.clone()) {
+            cases.push(sc);
+        }
+    }
+    Ok(cases)
 }
