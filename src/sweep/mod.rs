@@ -249,17 +249,7 @@ pub fn run(job: &SweepJob, on_event: &(dyn Fn(Event) + Sync)) -> Result<SweepRep
         .copied()
         .filter(|c| read_case(dir, &c.key).is_none())
         .collect();
-    // impossible work (e.g. more particles than the machine holds) is refused up front
-    for c in &pending {
-        let bad = |message: String| SweepError::BadCase {
-            case: format!("{} of {}", c.index + 1, job.study.file),
-            message,
-        };
-        for case in c.runs(job.study.restraint) {
-            let scene = case.scene().map_err(|e| bad(e.to_string()))?;
-            scene.check_size().map_err(|e| bad(e.to_string()))?;
-        }
-    }
+    check_sizes(job, &pending)?;
     std::fs::create_dir_all(dir.join("cases")).map_err(io(&dir.join("cases")))?;
     write_atomic(&dir.join("study.json"), &study_json(&job.study)).map_err(io(dir))?;
     let skipped = mine.len() - pending.len();
@@ -279,28 +269,10 @@ pub fn run(job: &SweepJob, on_event: &(dyn Fn(Event) + Sync)) -> Result<SweepRep
         threads,
     });
 
-    // every run of every pending case, in expansion order (b before nb)
-    let mode = job.study.restraint;
-    let runs: Vec<(usize, usize, ConcreteCase)> = pending
-        .iter()
-        .enumerate()
-        .flat_map(|(p, c)| {
-            c.runs(mode)
-                .into_iter()
-                .enumerate()
-                .map(move |(r, k)| (p, r, k))
-        })
-        .collect();
-    let nruns = mode.runs().len();
-    let results: Mutex<BTreeMap<usize, Vec<RunResult>>> = Mutex::new(BTreeMap::new());
-    let next = AtomicUsize::new(0);
-    let running = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
-    let failed = AtomicUsize::new(0);
-    let first_error: Mutex<Option<SweepError>> = Mutex::new(None);
+    let w = Workers::new(job, &pending);
     let workers = match job.parallelism {
         Parallelism::Particles => 1,
-        _ => threads.min(runs.len()).max(1),
+        _ => threads.min(w.runs.len()).max(1),
     };
     let manifest_path = dir.join(match job.shard {
         Some((i, n)) => format!("manifest-shard-{i}-of-{n}.json"),
@@ -314,8 +286,8 @@ pub fn run(job: &SweepJob, on_event: &(dyn Fn(Event) + Sync)) -> Result<SweepRep
             "shard": job.shard.map(|(i, n)| format!("{i}/{n}")), "threads": threads,
             "parallelism": job.parallelism, "cases": job.study.cases.len(),
             "in_shard": mine.len(), "skipped": skipped,
-            "computed": done.load(Ordering::SeqCst), "failed": failed.load(Ordering::SeqCst),
-            "pending": pending.len() - done.load(Ordering::SeqCst),
+            "computed": w.done.load(Ordering::SeqCst), "failed": w.failed.load(Ordering::SeqCst),
+            "pending": pending.len() - w.done.load(Ordering::SeqCst),
             "finished": finished, "wall_s": t0.elapsed().as_secs_f64(),
         });
         let text = serde_json::to_string_pretty(&m).expect("json") + "\n";
@@ -325,69 +297,10 @@ pub fn run(job: &SweepJob, on_event: &(dyn Fn(Event) + Sync)) -> Result<SweepRep
 
     pool.scope(|s| {
         for _ in 0..workers {
-            s.spawn(|_| loop {
-                if first_error.lock().expect("lock").is_some() {
-                    return;
-                }
-                let i = next.fetch_add(1, Ordering::SeqCst);
-                let Some((p, r, case)) = runs.get(i) else {
-                    return;
-                };
-                running.fetch_add(1, Ordering::SeqCst);
-                let go = || {
-                    case.run(crate::case::Hooks::default())
-                        .map_err(|e| e.to_string())
-                };
-                let res = match job.parallelism {
-                    // the run's particle loops on a pool of its own, one thread
-                    Parallelism::Cases => {
-                        match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
-                            Ok(p) => p.install(go),
-                            Err(e) => Err(e.to_string()),
-                        }
-                    }
-                    _ => go(),
-                };
-                running.fetch_sub(1, Ordering::SeqCst);
-                let complete = {
-                    let mut m = results.lock().expect("lock");
-                    let slot = m.entry(*p).or_insert_with(|| vec![None; nruns]);
-                    slot[*r] = Some(res);
-                    if slot.iter().all(|x| x.is_some()) {
-                        m.remove(p)
-                    } else {
-                        None
-                    }
-                };
-                if let Some(outs) = complete {
-                    let sc = pending[*p];
-                    let rec = record(&job.study, sc, outs);
-                    let ok = rec.status == "ok";
-                    let text =
-                        serde_json::to_string_pretty(&rec).expect("records serialise") + "\n";
-                    let path = case_path(dir, &sc.key);
-                    if let Err(e) = write_atomic(&path, text.as_bytes()) {
-                        *first_error.lock().expect("lock") = Some(io(&path)(e));
-                        return;
-                    }
-                    if !ok {
-                        failed.fetch_add(1, Ordering::SeqCst);
-                    }
-                    let n = done.fetch_add(1, Ordering::SeqCst) + 1;
-                    write_manifest(false).ok();
-                    on_event(Event::CaseDone {
-                        index: sc.index,
-                        label: sc.label(),
-                        error: rec.error.clone(),
-                        done: n,
-                        pending: pending.len(),
-                        running: running.load(Ordering::SeqCst),
-                    });
-                }
-            });
+            s.spawn(|_| w.work(&write_manifest, on_event));
         }
     });
-    if let Some(e) = first_error.into_inner().expect("lock") {
+    if let Some(e) = w.first_error.into_inner().expect("lock") {
         return Err(e);
     }
     write_manifest(true).map_err(io(&manifest_path))?;
@@ -399,12 +312,161 @@ pub fn run(job: &SweepJob, on_event: &(dyn Fn(Event) + Sync)) -> Result<SweepRep
         cases: job.study.cases.len(),
         in_shard: mine.len(),
         skipped,
-        computed: done.into_inner(),
-        failed: failed.into_inner(),
+        computed: w.done.into_inner(),
+        failed: w.failed.into_inner(),
         wall_s: t0.elapsed().as_secs_f64(),
         threads,
         merge,
     })
+}
+
+/// Refuses impossible work (e.g. more particles than the machine holds) up front: every run of
+/// every pending case builds its scene and checks its size.
+fn check_sizes(job: &SweepJob, pending: &[&StudyCase]) -> Result<(), SweepError> {
+    for c in pending {
+        let bad = |message: String| SweepError::BadCase {
+            case: format!("{} of {}", c.index + 1, job.study.file),
+            message,
+        };
+        for case in c.runs(job.study.restraint) {
+            let scene = case.scene().map_err(|e| bad(e.to_string()))?;
+            scene.check_size().map_err(|e| bad(e.to_string()))?;
+        }
+    }
+    Ok(())
+}
+
+/// What a sweep's workers share: the runs to take in order, the finished runs of cases not
+/// yet complete, and the counts.
+struct Workers<'a> {
+    job: &'a SweepJob,
+    pending: &'a [&'a StudyCase],
+    /// Every run of every pending case, in expansion order (b before nb): (pending index, run
+    /// index, case).
+    runs: Vec<(usize, usize, ConcreteCase)>,
+    /// The runs of a case (b, nb or both).
+    nruns: usize,
+    results: Mutex<BTreeMap<usize, Vec<RunResult>>>,
+    next: AtomicUsize,
+    running: AtomicUsize,
+    done: AtomicUsize,
+    failed: AtomicUsize,
+    first_error: Mutex<Option<SweepError>>,
+}
+
+impl<'a> Workers<'a> {
+    fn new(job: &'a SweepJob, pending: &'a [&'a StudyCase]) -> Workers<'a> {
+        let mode = job.study.restraint;
+        let runs: Vec<(usize, usize, ConcreteCase)> = pending
+            .iter()
+            .enumerate()
+            .flat_map(|(p, c)| {
+                c.runs(mode)
+                    .into_iter()
+                    .enumerate()
+                    .map(move |(r, k)| (p, r, k))
+            })
+            .collect();
+        Workers {
+            job,
+            pending,
+            runs,
+            nruns: mode.runs().len(),
+            results: Mutex::new(BTreeMap::new()),
+            next: AtomicUsize::new(0),
+            running: AtomicUsize::new(0),
+            done: AtomicUsize::new(0),
+            failed: AtomicUsize::new(0),
+            first_error: Mutex::new(None),
+        }
+    }
+
+    /// One worker: takes the next run until none is left or a case file could not be written.
+    fn work(
+        &self,
+        write_manifest: &(dyn Fn(bool) -> std::io::Result<()> + Sync),
+        on_event: &(dyn Fn(Event) + Sync),
+    ) {
+        loop {
+            if self.first_error.lock().expect("lock").is_some() {
+                return;
+            }
+            let i = self.next.fetch_add(1, Ordering::SeqCst);
+            let Some((p, r, case)) = self.runs.get(i) else {
+                return;
+            };
+            self.running.fetch_add(1, Ordering::SeqCst);
+            let res = self.simulate(case);
+            self.running.fetch_sub(1, Ordering::SeqCst);
+            if let Some(outs) = self.complete(*p, *r, res) {
+                if !self.finish(*p, outs, write_manifest, on_event) {
+                    return;
+                }
+            }
+        }
+    }
+
+    /// Runs one case, its particle loops on a pool of its own with `Parallelism::Cases`.
+    fn simulate(&self, case: &ConcreteCase) -> Result<Outcome, String> {
+        let go = || {
+            case.run(crate::case::Hooks::default())
+                .map_err(|e| e.to_string())
+        };
+        match self.job.parallelism {
+            // the run's particle loops on a pool of its own, one thread
+            Parallelism::Cases => match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
+                Ok(p) => p.install(go),
+                Err(e) => Err(e.to_string()),
+            },
+            _ => go(),
+        }
+    }
+
+    /// Stores run `r` of pending case `p`; the case's results once all its runs are in.
+    fn complete(&self, p: usize, r: usize, res: Result<Outcome, String>) -> Option<Vec<RunResult>> {
+        let mut m = self.results.lock().expect("lock");
+        let slot = m.entry(p).or_insert_with(|| vec![None; self.nruns]);
+        slot[r] = Some(res);
+        if slot.iter().all(|x| x.is_some()) {
+            m.remove(&p)
+        } else {
+            None
+        }
+    }
+
+    /// Writes pending case `p`'s file and the manifest and reports it; false (the error kept)
+    /// when the case file could not be written.
+    fn finish(
+        &self,
+        p: usize,
+        outs: Vec<RunResult>,
+        write_manifest: &(dyn Fn(bool) -> std::io::Result<()> + Sync),
+        on_event: &(dyn Fn(Event) + Sync),
+    ) -> bool {
+        let sc = self.pending[p];
+        let rec = record(&self.job.study, sc, outs);
+        let ok = rec.status == "ok";
+        let text = serde_json::to_string_pretty(&rec).expect("records serialise") + "\n";
+        let path = case_path(&self.job.out, &sc.key);
+        if let Err(e) = write_atomic(&path, text.as_bytes()) {
+            *self.first_error.lock().expect("lock") = Some(io(&path)(e));
+            return false;
+        }
+        if !ok {
+            self.failed.fetch_add(1, Ordering::SeqCst);
+        }
+        let n = self.done.fetch_add(1, Ordering::SeqCst) + 1;
+        write_manifest(false).ok();
+        on_event(Event::CaseDone {
+            index: sc.index,
+            label: sc.label(),
+            error: rec.error.clone(),
+            done: n,
+            pending: self.pending.len(),
+            running: self.running.load(Ordering::SeqCst),
+        });
+        true
+    }
 }
 
 /// A run's outcome or error message, once it has run.

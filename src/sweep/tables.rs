@@ -60,20 +60,43 @@ fn opt(v: Option<Real>) -> String {
     v.map(num).unwrap_or_default()
 }
 
+/// A case of the study with its file, if there is one.
+type Record<'a> = (&'a StudyCase, Option<CaseRecord>);
+
 pub(super) fn merge_study(dir: &Path, study: &Study) -> Result<MergeReport, SweepError> {
-    let records: Vec<(&StudyCase, Option<CaseRecord>)> = study
+    let records: Vec<Record<'_>> = study
         .cases
         .iter()
         .map(|c| (c, read_case(dir, &c.key)))
         .collect();
-    let lbox = study.test == "lbox";
-    let o = &study.outputs;
-    let csv_err = |e: csv::Error| SweepError::BadFile {
+    let delta_csv = delta_n_csv(dir, study, &records)?;
+    let head = summary_head(study);
+    let (rows, rep) = summary_rows(study, &records);
+    let summary_csv = csv_bytes(dir, &head, &rows)?;
+    let md = summary_md(study, &head, &rows, &rep);
+    for (name, bytes) in [
+        ("delta_n.csv", delta_csv),
+        ("summary.csv", summary_csv),
+        ("summary.md", md.into_bytes()),
+    ] {
+        let p = dir.join(name);
+        write_atomic(&p, &bytes).map_err(io(&p))?;
+    }
+    Ok(rep)
+}
+
+/// A CSV error as an error of the results folder `dir`.
+fn csv_err(dir: &Path) -> impl Fn(csv::Error) -> SweepError + '_ {
+    move |e| SweepError::BadFile {
         path: dir.display().to_string(),
         message: e.to_string(),
-    };
+    }
+}
 
-    // delta_n.csv
+/// delta_n.csv: the Delta N curve of each L-box case with both runs (a header only otherwise).
+fn delta_n_csv(dir: &Path, study: &Study, records: &[Record<'_>]) -> Result<Vec<u8>, SweepError> {
+    let lbox = study.test == "lbox";
+    let csv_err = csv_err(dir);
     let mut w = csv::Writer::from_writer(Vec::new());
     let mut head = vec!["case".to_string()];
     head.extend(study.params.iter().cloned());
@@ -86,8 +109,8 @@ pub(super) fn merge_study(dir: &Path, study: &Study) -> Result<MergeReport, Swee
         ]
         .map(String::from),
     );
-    w.write_record(&head).map_err(csv_err)?;
-    for (c, r) in &records {
+    w.write_record(&head).map_err(&csv_err)?;
+    for (c, r) in records {
         let Some(CaseRecord {
             b: Some(b),
             nb: Some(nb),
@@ -104,19 +127,22 @@ pub(super) fn merge_study(dir: &Path, study: &Study) -> Result<MergeReport, Swee
             let mut row = vec![(c.index + 1).to_string()];
             row.extend(c.params.iter().map(|p| value_text(&p.value)));
             row.extend([num(t), num(n_nb), num(n_b), num(n_nb - n_b)]);
-            w.write_record(&row).map_err(csv_err)?;
+            w.write_record(&row).map_err(&csv_err)?;
         }
     }
-    let delta_csv = w.into_inner().map_err(|e| SweepError::BadFile {
+    w.into_inner().map_err(|e| SweepError::BadFile {
         path: dir.display().to_string(),
         message: e.to_string(),
-    })?;
+    })
+}
 
-    // summary
+/// The summary's columns: case, key, the parameters, status, the test's outputs, error.
+fn summary_head(study: &Study) -> Vec<String> {
+    let o = &study.outputs;
     let mut head = vec!["case".to_string(), "key".to_string()];
     head.extend(study.params.iter().cloned());
     head.push("status".into());
-    if lbox {
+    if study.test == "lbox" {
         head.extend(
             [
                 "max delta_n [particles]",
@@ -141,6 +167,11 @@ pub(super) fn merge_study(dir: &Path, study: &Study) -> Result<MergeReport, Swee
         head.push("outflow time nb [s]".into());
     }
     head.push("error".into());
+    head
+}
+
+/// The summary's rows, one a case in expansion order, and the counts.
+fn summary_rows(study: &Study, records: &[Record<'_>]) -> (Vec<Vec<String>>, MergeReport) {
     let mut rows: Vec<Vec<String>> = vec![];
     let mut rep = MergeReport {
         cases: study.cases.len(),
@@ -148,7 +179,7 @@ pub(super) fn merge_study(dir: &Path, study: &Study) -> Result<MergeReport, Swee
         failed: 0,
         missing: vec![],
     };
-    for (c, r) in &records {
+    for (c, r) in records {
         let mut row = vec![(c.index + 1).to_string(), c.key.clone()];
         row.extend(c.params.iter().map(|p| value_text(&p.value)));
         let (status, b, nb, error) = match r {
@@ -171,45 +202,64 @@ pub(super) fn merge_study(dir: &Path, study: &Study) -> Result<MergeReport, Swee
             }
         };
         row.push(status.into());
-        if lbox {
-            match (b, nb) {
-                (Some(b), Some(nb)) => {
-                    let dn = DeltaN::of(b, nb);
-                    let (d, max) = (dn.curve(), dn.max());
-                    let last = d.value.last().copied().unwrap_or(Real::NAN);
-                    row.extend([num(max.0), num(max.1), num(last)]);
-                    for &t in &o.delta_n_at_s {
-                        row.push(num(d.at(t)));
-                    }
-                }
-                _ => row.extend(std::iter::repeat_n(String::new(), 3 + o.delta_n_at_s.len())),
-            }
-            if o.final_n_pass {
-                row.push(opt(b.and_then(|b| b.n_pass.last().copied())));
-                row.push(opt(nb.and_then(|b| b.n_pass.last().copied())));
-            }
-            for &t in &o.front_at_s {
-                row.push(opt(b.map(|b| b.at(&b.front_m, t))));
-                row.push(opt(nb.map(|b| b.at(&b.front_m, t))));
-            }
-        } else if o.outflow_time {
-            row.push(opt(b.and_then(|b| b.outflow_time_s)));
-            row.push(opt(nb.and_then(|b| b.outflow_time_s)));
-        }
+        output_cells(study, b, nb, &mut row);
         row.push(error);
         rows.push(row);
     }
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(&head).map_err(csv_err)?;
-    for r in &rows {
-        w.write_record(r).map_err(csv_err)?;
+    (rows, rep)
+}
+
+/// A case's output cells (empty where a run is missing), in the order of [`summary_head`].
+fn output_cells(
+    study: &Study,
+    b: Option<&crate::concrete::Outcome>,
+    nb: Option<&crate::concrete::Outcome>,
+    row: &mut Vec<String>,
+) {
+    let o = &study.outputs;
+    if study.test == "lbox" {
+        match (b, nb) {
+            (Some(b), Some(nb)) => {
+                let dn = DeltaN::of(b, nb);
+                let (d, max) = (dn.curve(), dn.max());
+                let last = d.value.last().copied().unwrap_or(Real::NAN);
+                row.extend([num(max.0), num(max.1), num(last)]);
+                for &t in &o.delta_n_at_s {
+                    row.push(num(d.at(t)));
+                }
+            }
+            _ => row.extend(std::iter::repeat_n(String::new(), 3 + o.delta_n_at_s.len())),
+        }
+        if o.final_n_pass {
+            row.push(opt(b.and_then(|b| b.n_pass.last().copied())));
+            row.push(opt(nb.and_then(|b| b.n_pass.last().copied())));
+        }
+        for &t in &o.front_at_s {
+            row.push(opt(b.map(|b| b.at(&b.front_m, t))));
+            row.push(opt(nb.map(|b| b.at(&b.front_m, t))));
+        }
+    } else if o.outflow_time {
+        row.push(opt(b.and_then(|b| b.outflow_time_s)));
+        row.push(opt(nb.and_then(|b| b.outflow_time_s)));
     }
-    let summary_csv = w.into_inner().map_err(|e| SweepError::BadFile {
+}
+
+/// summary.csv: `head` and `rows`.
+fn csv_bytes(dir: &Path, head: &[String], rows: &[Vec<String>]) -> Result<Vec<u8>, SweepError> {
+    let csv_err = csv_err(dir);
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(head).map_err(&csv_err)?;
+    for r in rows {
+        w.write_record(r).map_err(&csv_err)?;
+    }
+    w.into_inner().map_err(|e| SweepError::BadFile {
         path: dir.display().to_string(),
         message: e.to_string(),
-    })?;
+    })
+}
 
-    // summary.md: the same rows, the key shortened
+/// summary.md: the same rows, the key shortened, and the missing cases.
+fn summary_md(study: &Study, head: &[String], rows: &[Vec<String>], rep: &MergeReport) -> String {
     let cell = |s: &str| s.replace('|', "\\|").replace('\n', " ");
     let mut md = format!("# Study `{}`\n\n", study.name);
     if !study.description.is_empty() {
@@ -228,7 +278,7 @@ pub(super) fn merge_study(dir: &Path, study: &Study) -> Result<MergeReport, Swee
         head.iter().map(|h| cell(h)).collect::<Vec<_>>().join(" | ")
     );
     md += &format!("|{}\n", "---|".repeat(head.len()));
-    for r in &rows {
+    for r in rows {
         let cells: Vec<String> = r
             .iter()
             .enumerate()
@@ -248,13 +298,5 @@ pub(super) fn merge_study(dir: &Path, study: &Study) -> Result<MergeReport, Swee
             md += &format!("- case {i} ({label}), key {}\n", &key[..12.min(key.len())]);
         }
     }
-    for (name, bytes) in [
-        ("delta_n.csv", delta_csv),
-        ("summary.csv", summary_csv),
-        ("summary.md", md.into_bytes()),
-    ] {
-        let p = dir.join(name);
-        write_atomic(&p, &bytes).map_err(io(&p))?;
-    }
-    Ok(rep)
+    md
 }
