@@ -338,15 +338,7 @@ pub fn fit(
     progress: impl FnMut(&Progress) + Send + 'static,
 ) -> Result<(FitReport, FitCurves), FitError> {
     let b = job.bounds;
-    let start = job
-        .start_pa
-        .unwrap_or([0.5 * (b.a_pa.0 + b.a_pa.1), 0.5 * (b.b_pa.0 + b.b_pa.1)]);
-    if !b.contains(start) {
-        return Err(FitError::BadJob(format!(
-            "start a = {}, b = {} Pa lies outside the bounds a={}:{},b={}:{}",
-            start[0], start[1], b.a_pa.0, b.a_pa.1, b.b_pa.0, b.b_pa.1
-        )));
-    }
+    let start = start_point(job)?;
     let cache = SimCache::new(&job.cache_dir);
     let base = job.base_case();
     base.scene().map_err(FitError::Case)?;
@@ -357,95 +349,142 @@ pub fn fit(
     let nb_cache = SimCache::new(&job.cache_dir);
     let nb_obj = Objective::new(&job.data, base.clone(), b, &nb_cache);
     let nb_case = base.with_restraint(false);
+    let run_nb = || nb_obj.run_case(&nb_case);
     let (search, nb) = if job.method == Method::Multilevel {
-        let spec = &job.multilevel;
-        crate::check::positive("coarse dx", spec.coarse_dx_m)
-            .map_err(|e| FitError::BadJob(format!("multilevel: {e}")))?;
-        let one_level = spec.coarse_dx_m <= job.dx_m * (1.0 + 1e-9);
-        let mut cbase = base.clone();
-        cbase.dx_m = spec.coarse_dx_m;
-        let cobj = Objective::new(&job.data, cbase, b, &cache);
-        let sink2 = sink.clone();
-        let (r, nb) = rayon::join(
-            || {
-                let mut f = |s: &multilevel::Step<'_>| {
-                    if let Ok(mut g) = sink2.lock() {
-                        g(&Progress {
-                            level: s.level.to_string(),
-                            best_d_sigma_pa: s.best_d_sigma_pa,
-                            iteration: 0,
-                            evaluations: 0,
-                            simulations: s.simulations,
-                            best_cost_kg: s.best_cost_kg,
-                            best_pa: s.best_pa,
-                        })
-                    }
-                };
-                let coarse = if one_level { &obj } else { &cobj };
-                multilevel::run(coarse, &obj, one_level, spec, &mut f)
-            },
-            || nb_obj.run_case(&nb_case),
-        );
-        let (m, best) = r?;
-        let points: u64 = m.levels.iter().map(|l| l.points.len() as u64).sum();
-        let termination = format!(
-            "multilevel: {}",
-            m.levels
-                .iter()
-                .map(|l| format!("{} points at {}", l.points.len(), l.name))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-        (
-            Search {
-                best,
-                iterations: m.levels.last().map_or(0, |l| l.points.len() as u64),
-                evaluations: points,
-                termination,
-                uncertainty: None,
-                uncertainty_error: None,
-                multilevel: Some(m),
-            },
-            nb,
-        )
+        multilevel_search(job, &base, &obj, &cache, sink, run_nb)?
     } else {
-        let observer = Observer {
-            bounds: b,
-            level: format!("{:.1} mm", 1e3 * job.dx_m),
-            gamma_f: base.mix.mix.restraint.strain_limit,
-            evaluations: obj.evaluation_counter(),
-            simulations: cache.miss_counter(),
-            sink,
-        };
-        let (best_u, iterations, termination) =
-            run_optimiser(job, &obj, b.to_unit(start), observer)?;
-        let best_u = [best_u[0].clamp(0.0, 1.0), best_u[1].clamp(0.0, 1.0)];
-        let best = b.to_pa(best_u);
-        let evaluations = obj.evaluations();
-        // uncertainty and the no-restraint curve in parallel
-        let (unc, nb) = rayon::join(
-            || uncertainty::analyse(&obj, best),
-            || nb_obj.run_case(&nb_case),
-        );
-        let (uncertainty, uncertainty_error) = match unc {
-            Ok(u) => (Some(u), None),
-            Err(FitError::Uncertainty(m)) => (None, Some(m)),
-            Err(e) => return Err(e),
-        };
-        (
-            Search {
-                best,
-                iterations,
-                evaluations,
-                termination,
-                uncertainty,
-                uncertainty_error,
-                multilevel: None,
-            },
-            nb,
-        )
+        optimiser_search(job, &base, start, &obj, &cache, sink, run_nb)?
     };
-    let best = search.best;
+    let (cost, curves) = fitted_curves(job, &obj, search.best, nb)?;
+    let report = fit_report(job, &base, start, cost, search, [&cache, &nb_cache]);
+    Ok((report, curves))
+}
+
+/// The search's start, Pa: `--start` or the middle of the bounds, which must hold it.
+fn start_point(job: &FitJob) -> Result<[Real; 2], FitError> {
+    let b = job.bounds;
+    let start = job
+        .start_pa
+        .unwrap_or([0.5 * (b.a_pa.0 + b.a_pa.1), 0.5 * (b.b_pa.0 + b.b_pa.1)]);
+    if !b.contains(start) {
+        return Err(FitError::BadJob(format!(
+            "start a = {}, b = {} Pa lies outside the bounds a={}:{},b={}:{}",
+            start[0], start[1], b.a_pa.0, b.a_pa.1, b.b_pa.0, b.b_pa.1
+        )));
+    }
+    Ok(start)
+}
+
+/// The multilevel search (coarse levels, then space mapping at `job.dx_m`), with `run_nb`
+/// beside it.
+fn multilevel_search(
+    job: &FitJob,
+    base: &ConcreteCase,
+    obj: &Objective<'_>,
+    cache: &SimCache,
+    sink: ProgressSink,
+    run_nb: impl FnOnce() -> Result<cache::Run, FitError> + Send,
+) -> Result<(Search, Result<cache::Run, FitError>), FitError> {
+    let spec = &job.multilevel;
+    crate::check::positive("coarse dx", spec.coarse_dx_m)
+        .map_err(|e| FitError::BadJob(format!("multilevel: {e}")))?;
+    let one_level = spec.coarse_dx_m <= job.dx_m * (1.0 + 1e-9);
+    let mut cbase = base.clone();
+    cbase.dx_m = spec.coarse_dx_m;
+    let cobj = Objective::new(&job.data, cbase, job.bounds, cache);
+    let (r, nb) = rayon::join(
+        || {
+            let mut f = |s: &multilevel::Step<'_>| {
+                if let Ok(mut g) = sink.lock() {
+                    g(&Progress {
+                        level: s.level.to_string(),
+                        best_d_sigma_pa: s.best_d_sigma_pa,
+                        iteration: 0,
+                        evaluations: 0,
+                        simulations: s.simulations,
+                        best_cost_kg: s.best_cost_kg,
+                        best_pa: s.best_pa,
+                    })
+                }
+            };
+            let coarse = if one_level { obj } else { &cobj };
+            multilevel::run(coarse, obj, one_level, spec, &mut f)
+        },
+        run_nb,
+    );
+    let (m, best) = r?;
+    let points: u64 = m.levels.iter().map(|l| l.points.len() as u64).sum();
+    let termination = format!(
+        "multilevel: {}",
+        m.levels
+            .iter()
+            .map(|l| format!("{} points at {}", l.points.len(), l.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let search = Search {
+        best,
+        iterations: m.levels.last().map_or(0, |l| l.points.len() as u64),
+        evaluations: points,
+        termination,
+        uncertainty: None,
+        uncertainty_error: None,
+        multilevel: Some(m),
+    };
+    Ok((search, nb))
+}
+
+/// An argmin search (Nelder-Mead, PSO) from `start`, then the uncertainty at its best point
+/// with `run_nb` beside it.
+fn optimiser_search(
+    job: &FitJob,
+    base: &ConcreteCase,
+    start: [Real; 2],
+    obj: &Objective<'_>,
+    cache: &SimCache,
+    sink: ProgressSink,
+    run_nb: impl FnOnce() -> Result<cache::Run, FitError> + Send,
+) -> Result<(Search, Result<cache::Run, FitError>), FitError> {
+    let b = job.bounds;
+    let observer = Observer {
+        bounds: b,
+        level: format!("{:.1} mm", 1e3 * job.dx_m),
+        gamma_f: base.mix.mix.restraint.strain_limit,
+        evaluations: obj.evaluation_counter(),
+        simulations: cache.miss_counter(),
+        sink,
+    };
+    let (best_u, iterations, termination) = run_optimiser(job, obj, b.to_unit(start), observer)?;
+    let best_u = [best_u[0].clamp(0.0, 1.0), best_u[1].clamp(0.0, 1.0)];
+    let best = b.to_pa(best_u);
+    let evaluations = obj.evaluations();
+    // uncertainty and the no-restraint curve in parallel
+    let (unc, nb) = rayon::join(|| uncertainty::analyse(obj, best), run_nb);
+    let (uncertainty, uncertainty_error) = match unc {
+        Ok(u) => (Some(u), None),
+        Err(FitError::Uncertainty(m)) => (None, Some(m)),
+        Err(e) => return Err(e),
+    };
+    let search = Search {
+        best,
+        iterations,
+        evaluations,
+        termination,
+        uncertainty,
+        uncertainty_error,
+        multilevel: None,
+    };
+    Ok((search, nb))
+}
+
+/// The cost at `best` and the curves at the data's times: fitted and without restraint (`nb`);
+/// either diverging is an error.
+fn fitted_curves(
+    job: &FitJob,
+    obj: &Objective<'_>,
+    best: [Real; 2],
+    nb: Result<cache::Run, FitError>,
+) -> Result<(Real, FitCurves), FitError> {
     let fitted = obj.simulate(best)?;
     let cost = obj.cost_of(&fitted);
     let fitted = fitted.outcome.ok_or_else(|| {
@@ -477,14 +516,28 @@ pub fn fit(
         fitted,
         no_restraint: nb,
     };
+    Ok((cost, curves))
+}
+
+/// The fit's report: the best point and cost, the search's figures, the simulations of both
+/// caches (search, no restraint) and the provenance.
+fn fit_report(
+    job: &FitJob,
+    base: &ConcreteCase,
+    start: [Real; 2],
+    cost: Real,
+    search: Search,
+    [cache, nb_cache]: [&SimCache; 2],
+) -> FitReport {
+    let best = search.best;
     let (v, c) = crate::output::version();
-    let report = FitReport {
+    FitReport {
         a_pa: best[0],
         b_pa: best[1],
         cost_kg: cost,
         method: job.method,
         start_pa: start,
-        bounds: b,
+        bounds: job.bounds,
         seed: job.seed,
         iterations: search.iterations,
         evaluations: search.evaluations,
@@ -510,8 +563,7 @@ pub fn fit(
             calib_version: v.to_string(),
             git_commit: c.to_string(),
         },
-    };
-    Ok((report, curves))
+    }
 }
 
 /// What a search found.

@@ -57,7 +57,7 @@
 //!   correlation reported are then the local model's);
 //! - the profiles are slices (the other parameter held at its optimum), not re-optimised.
 
-use super::objective::{Bounds, Objective};
+use super::objective::{Bounds, Evaluation, Objective};
 use super::FitError;
 use crate::sph::Real;
 use serde::{Deserialize, Serialize};
@@ -221,21 +221,8 @@ pub fn analyse(obj: &Objective<'_>, p: [Real; 2]) -> Result<Uncertainty, FitErro
     let mut all = vec![p];
     all.extend_from_slice(&pts);
     let evals = obj.simulate_batch(&all)?;
-    let mut res = Vec::with_capacity(evals.len());
-    for e in &evals {
-        match &e.outcome {
-            Some(o) => res.push(obj.residuals(o)),
-            None => {
-                return Err(FitError::Uncertainty(format!(
-                    "the simulation at a = {} Pa, b = {} Pa diverged",
-                    e.a_pa, e.b_pa
-                )))
-            }
-        }
-    }
+    let res = stencil_residuals(obj, &evals)?;
     let costs: Vec<Real> = res.iter().map(|r| Objective::rms(r)).collect();
-    let r0 = &res[0];
-    let n = r0.len();
     // the local model, in steps
     let offsets: Vec<[Real; 2]> = all
         .iter()
@@ -247,89 +234,21 @@ pub fn analyse(obj: &Objective<'_>, p: [Real; 2]) -> Result<Uncertainty, FitErro
         .iter()
         .map(|g| [g[0] / step[0], g[1] / step[1]])
         .collect();
-    // J^T J, fixed-order sums
-    let mut jtj = [[0.0; 2]; 2];
-    for row in &jac {
-        for (a, ra) in row.iter().enumerate() {
-            for (b, rb) in row.iter().enumerate() {
-                jtj[a][b] += ra * rb;
-            }
-        }
-    }
-    let ssr: Real = r0.iter().map(|x| x * x).sum();
-    let particle_mass = evals[0]
-        .outcome
-        .as_ref()
-        .map(|o| o.fill_mass_kg / o.fluid_particles.max(1) as Real)
-        .unwrap_or(0.0);
-    let dof = (n as Real - 2.0).max(1.0);
-    let candidates = [
-        (ssr / dof, "residuals at the optimum"),
-        (local.jitter_var.unwrap_or(0.0), "simulation jitter"),
-        (particle_mass * particle_mass, "one particle's mass"),
-    ];
-    let (s2, s2_from) =
-        candidates.iter().copied().fold(
-            (0.0, candidates[2].1),
-            |acc, c| if c.0 > acc.0 { c } else { acc },
-        );
-    // eigen-decomposition of the symmetric 2x2 J^T J
+    let jtj = normal_matrix(&jac);
+    let (s2, s2_from) = residual_variance(&res[0], &evals[0], local.jitter_var);
     let (p_, q_, r_) = (jtj[0][0], jtj[0][1], jtj[1][1]);
-    let mean = 0.5 * (p_ + r_);
-    let disc = (0.25 * (p_ - r_).powi(2) + q_ * q_).sqrt();
-    let (l1, l2) = (mean + disc, (mean - disc).max(0.0));
-    let v1 = if q_.abs() > 1e-300 {
-        normalise([l1 - r_, q_])
-    } else if p_ >= r_ {
-        [1.0, 0.0]
-    } else {
-        [0.0, 1.0]
-    };
-    let v1 = canonical(v1);
+    let ((l1, l2), v1) = eigen((p_, q_, r_));
     let v2 = [-v1[1], v1[0]];
-    let det = p_ * r_ - q_ * q_;
-    let singular = !(det > 1e-12 * (p_ * r_).max(1e-300));
-    let cov = (!singular).then(|| {
-        [
-            [s2 * r_ / det, -s2 * q_ / det],
-            [-s2 * q_ / det, s2 * p_ / det],
-        ]
-    });
-    let se_a = cov.map(|c| c[0][0].sqrt());
-    let se_b = cov.map(|c| c[1][1].sqrt());
-    let corr = cov.map(|c| c[0][1] / (c[0][0] * c[1][1]).sqrt());
-    let se_c = if l1 > 0.0 {
-        (s2 / l1).sqrt()
-    } else {
-        Real::INFINITY
-    };
     let b = &obj.bounds;
     let width = [b.a_pa.1 - b.a_pa.0, b.b_pa.1 - b.b_pa.0];
-    let both = matches!((se_a, se_b, corr), (Some(sa), Some(sb), Some(c))
-        if c.abs() < MAX_CORRELATION
-            && sa < MAX_SE_FRACTION * width[0]
-            && sb < MAX_SE_FRACTION * width[1]);
-    let identifiable = if both {
-        Identifiability::Both
-    } else if se_c < MAX_SE_FRACTION * 0.5 * (width[0] + width[1]) {
-        Identifiability::Combination
-    } else {
-        Identifiability::Neither
-    };
+    let (mut est, se_c) = local_estimate((p_, q_, r_), s2, l1, width);
     // where a combination is determined, the valley decides its direction and whether the
     // other is determined too
-    let stations = match identifiable {
+    let stations = match est.identifiable {
         Identifiability::Neither => None,
         _ => trace_valley(obj, p, v1)?,
     };
     let valley = stations.map(|st| summarise(obj, st, v1, s2));
-    let mut est = Estimate {
-        cov,
-        se_a,
-        se_b,
-        corr,
-        identifiable,
-    };
     let comb = combination(
         valley.as_ref(),
         (p_, q_, r_),
@@ -358,15 +277,6 @@ pub fn analyse(obj: &Objective<'_>, p: [Real; 2]) -> Result<Uncertainty, FitErro
         se_c,
         g,
     );
-    let mut profiles = Vec::new();
-    for (j, name) in ["a", "b"].iter().enumerate() {
-        let idx = [1 + 4 * j, 1 + 4 * j + 1, 0, 1 + 4 * j + 2, 1 + 4 * j + 3];
-        profiles.push(Profile {
-            parameter: name.to_string(),
-            values_pa: idx.iter().map(|&k| all[k][j]).collect(),
-            cost_kg: idx.iter().map(|&k| costs[k]).collect(),
-        });
-    }
     Ok(Uncertainty {
         jacobian_kg_per_pa: jac,
         step_pa: step,
@@ -383,8 +293,143 @@ pub fn analyse(obj: &Objective<'_>, p: [Real; 2]) -> Result<Uncertainty, FitErro
         identifiable,
         valley,
         verdict,
-        profiles,
+        profiles: profiles(&all, &costs),
     })
+}
+
+/// The residuals at each stencil point; a diverged one is an error.
+fn stencil_residuals(
+    obj: &Objective<'_>,
+    evals: &[Evaluation],
+) -> Result<Vec<Vec<Real>>, FitError> {
+    let mut res = Vec::with_capacity(evals.len());
+    for e in evals {
+        match &e.outcome {
+            Some(o) => res.push(obj.residuals(o)),
+            None => {
+                return Err(FitError::Uncertainty(format!(
+                    "the simulation at a = {} Pa, b = {} Pa diverged",
+                    e.a_pa, e.b_pa
+                )))
+            }
+        }
+    }
+    Ok(res)
+}
+
+/// J^T J, fixed-order sums.
+fn normal_matrix(jac: &[[Real; 2]]) -> [[Real; 2]; 2] {
+    let mut jtj = [[0.0; 2]; 2];
+    for row in jac {
+        for (a, ra) in row.iter().enumerate() {
+            for (b, rb) in row.iter().enumerate() {
+                jtj[a][b] += ra * rb;
+            }
+        }
+    }
+    jtj
+}
+
+/// The residual variance, kg^2, and where it comes from: the largest of the residuals at the
+/// optimum (`r0`, `e0`), the simulation jitter and one particle's mass.
+fn residual_variance(
+    r0: &[Real],
+    e0: &Evaluation,
+    jitter_var: Option<Real>,
+) -> (Real, &'static str) {
+    let n = r0.len();
+    let ssr: Real = r0.iter().map(|x| x * x).sum();
+    let particle_mass = e0
+        .outcome
+        .as_ref()
+        .map(|o| o.fill_mass_kg / o.fluid_particles.max(1) as Real)
+        .unwrap_or(0.0);
+    let dof = (n as Real - 2.0).max(1.0);
+    let candidates = [
+        (ssr / dof, "residuals at the optimum"),
+        (jitter_var.unwrap_or(0.0), "simulation jitter"),
+        (particle_mass * particle_mass, "one particle's mass"),
+    ];
+    candidates.iter().copied().fold(
+        (0.0, candidates[2].1),
+        |acc, c| if c.0 > acc.0 { c } else { acc },
+    )
+}
+
+/// Eigen-decomposition of the symmetric 2x2 J^T J = (p_, q_; q_, r_): the eigenvalues (largest
+/// first) and the canonical unit eigenvector of the largest.
+fn eigen((p_, q_, r_): (Real, Real, Real)) -> ((Real, Real), [Real; 2]) {
+    let mean = 0.5 * (p_ + r_);
+    let disc = (0.25 * (p_ - r_).powi(2) + q_ * q_).sqrt();
+    let (l1, l2) = (mean + disc, (mean - disc).max(0.0));
+    let v1 = if q_.abs() > 1e-300 {
+        normalise([l1 - r_, q_])
+    } else if p_ >= r_ {
+        [1.0, 0.0]
+    } else {
+        [0.0, 1.0]
+    };
+    ((l1, l2), canonical(v1))
+}
+
+/// The local model's estimate: covariance s2 (J^T J)^-1 (None where singular), standard
+/// errors, correlation and what they determine; with the standard error along the eigenvector
+/// of the largest eigenvalue `l1`.
+fn local_estimate(
+    (p_, q_, r_): (Real, Real, Real),
+    s2: Real,
+    l1: Real,
+    width: [Real; 2],
+) -> (Estimate, Real) {
+    let det = p_ * r_ - q_ * q_;
+    let singular = !(det > 1e-12 * (p_ * r_).max(1e-300));
+    let cov = (!singular).then(|| {
+        [
+            [s2 * r_ / det, -s2 * q_ / det],
+            [-s2 * q_ / det, s2 * p_ / det],
+        ]
+    });
+    let se_a = cov.map(|c| c[0][0].sqrt());
+    let se_b = cov.map(|c| c[1][1].sqrt());
+    let corr = cov.map(|c| c[0][1] / (c[0][0] * c[1][1]).sqrt());
+    let se_c = if l1 > 0.0 {
+        (s2 / l1).sqrt()
+    } else {
+        Real::INFINITY
+    };
+    let both = matches!((se_a, se_b, corr), (Some(sa), Some(sb), Some(c))
+        if c.abs() < MAX_CORRELATION
+            && sa < MAX_SE_FRACTION * width[0]
+            && sb < MAX_SE_FRACTION * width[1]);
+    let identifiable = if both {
+        Identifiability::Both
+    } else if se_c < MAX_SE_FRACTION * 0.5 * (width[0] + width[1]) {
+        Identifiability::Combination
+    } else {
+        Identifiability::Neither
+    };
+    let est = Estimate {
+        cov,
+        se_a,
+        se_b,
+        corr,
+        identifiable,
+    };
+    (est, se_c)
+}
+
+/// The cost along each parameter through the optimum: the stencil's -2, -1, 0, +1, +2 steps.
+fn profiles(all: &[[Real; 2]], costs: &[Real]) -> Vec<Profile> {
+    let mut profiles = Vec::new();
+    for (j, name) in ["a", "b"].iter().enumerate() {
+        let idx = [1 + 4 * j, 1 + 4 * j + 1, 0, 1 + 4 * j + 2, 1 + 4 * j + 3];
+        profiles.push(Profile {
+            parameter: name.to_string(),
+            values_pa: idx.iter().map(|&k| all[k][j]).collect(),
+            cost_kg: idx.iter().map(|&k| costs[k]).collect(),
+        });
+    }
+    profiles
 }
 
 /// The verdict: which of a, b and their combinations the data determine, in words.
