@@ -384,23 +384,7 @@ impl SceneSpec {
         for (bi, block) in self.fluid_blocks.iter().enumerate() {
             let key = format!("fluid_block[{bi}]");
             let (min, max) = (v3(&block.min_m), v3(&block.max_m));
-            let mut n = [0usize; 3];
-            let mut cell = Vec3::ZERO;
-            for a in 0..3 {
-                let len = max[a] - min[a];
-                n[a] = (len / dx).round() as usize;
-                if len < dx * (1.0 - 1e-6) {
-                    return Err(r.other(
-                        &key,
-                        format!(
-                            "{key} is {len} m thick along {}, less than dx_m = {dx}: it holds \
-                             no particle; make it at least dx_m thick",
-                            ["x", "y", "z"][a]
-                        ),
-                    ));
-                }
-                cell[a] = len / n[a] as Real;
-            }
+            let (n, cell) = self.block_cells(&key, min, max, dx)?;
             let short = cell[0].min(cell[1]).min(cell[2]);
             let clearance = self.fluid_clearance_over_dx * short - 1e-9 * dx;
             let earlier = &self.fluid_blocks[..bi];
@@ -411,88 +395,108 @@ impl SceneSpec {
             };
             // the filled volume, on the sub-lattice
             let sub = cell / SUB as Real;
-            let mut count = 0u64;
-            for iz in 0..n[2] * SUB {
-                for iy in 0..n[1] * SUB {
-                    for ix in 0..n[0] * SUB {
-                        let p = min
-                            + Vec3::new(
-                                (ix as Real + 0.5) * sub[0],
-                                (iy as Real + 0.5) * sub[1],
-                                (iz as Real + 0.5) * sub[2],
-                            );
-                        if holds(p) && !in_earlier(p) {
-                            count += 1;
-                        }
-                    }
-                }
-            }
+            let count = lattice(min, n.map(|k| k * SUB), sub)
+                .filter(|&p| holds(p) && !in_earlier(p))
+                .count();
             volume += count as Real * sub[0] * sub[1] * sub[2];
             // Rejections by the first rule failed, in the order the rules are checked.
             let mut rejected = [0usize; 6];
             let mut body = None;
             let mut outlet = None;
             let before = out.len();
-            for iz in 0..n[2] {
-                for iy in 0..n[1] {
-                    for ix in 0..n[0] {
-                        let p = min
-                            + Vec3::new(
-                                (ix as Real + 0.5) * cell[0],
-                                (iy as Real + 0.5) * cell[1],
-                                (iz as Real + 0.5) * cell[2],
-                            );
-                        let rule = if !domain.holds_fluid(p) {
-                            Some(0)
-                        } else if need_container && !geometry.in_container(p, t0) {
-                            Some(1)
-                        } else if let Some(b) = geometry.body_at(p, t0) {
-                            body = body.or(Some(b));
-                            Some(2)
-                        } else if geometry.distance_at(p, t0) < clearance {
-                            Some(3)
-                        } else if let Some(o) = outlets.iter().position(|o| o.contains(p)) {
-                            outlet = outlet.or(Some(o));
-                            Some(4)
-                        } else if !set.insert(p) {
-                            Some(5)
-                        } else {
-                            None
-                        };
-                        match rule {
-                            Some(k) => rejected[k] += 1,
-                            None => out.push(p),
-                        }
-                    }
+            for p in lattice(min, n, cell) {
+                let rule = if !domain.holds_fluid(p) {
+                    Some(0)
+                } else if need_container && !geometry.in_container(p, t0) {
+                    Some(1)
+                } else if let Some(b) = geometry.body_at(p, t0) {
+                    body = body.or(Some(b));
+                    Some(2)
+                } else if geometry.distance_at(p, t0) < clearance {
+                    Some(3)
+                } else if let Some(o) = outlets.iter().position(|o| o.contains(p)) {
+                    outlet = outlet.or(Some(o));
+                    Some(4)
+                } else if !set.insert(p) {
+                    Some(5)
+                } else {
+                    None
+                };
+                match rule {
+                    Some(k) => rejected[k] += 1,
+                    None => out.push(p),
                 }
             }
             if out.len() == before {
                 let worst = (0..6)
                     .max_by_key(|k| (rejected[*k], usize::MAX - k))
                     .unwrap_or(0);
-                let why = match worst {
-                    0 => format!(
-                        "lies outside the domain [{:?} .. {:?}] m",
-                        domain.min.0, domain.max.0
-                    ),
-                    1 => "lies outside every container (box or prism): move it inside one".into(),
-                    2 => {
-                        let b = body.unwrap_or(0);
-                        let name = &geometry.solids()[b].name;
-                        format!("lies inside the solid body of solid[{b}] (\"{name}\")")
-                    }
-                    3 => format!(
-                        "is everywhere closer than fluid_clearance_over_dx * dx_m = {} m to a \
-                         wall: make it larger than twice the clearance",
-                        self.fluid_clearance_over_dx * dx
-                    ),
-                    4 => format!("lies inside outlet[{}]", outlet.unwrap_or(0)),
-                    _ => "lies entirely inside earlier fluid blocks".into(),
-                };
+                let why = self.empty_block_why(worst, geometry, body, outlet, dx);
                 return Err(r.other(&key, format!("{key} {why}; no fluid particle survives")));
             }
         }
         Ok((out, volume))
+    }
+
+    /// A fluid block's lattice: round(L / dx) cells along each axis, of L / round(L / dx) m;
+    /// a block thinner than dx along an axis is an error.
+    fn block_cells(
+        &self,
+        key: &str,
+        min: Vec3,
+        max: Vec3,
+        dx: Real,
+    ) -> Result<([usize; 3], Vec3), SceneError> {
+        let mut n = [0usize; 3];
+        let mut cell = Vec3::ZERO;
+        for a in 0..3 {
+            let len = max[a] - min[a];
+            n[a] = (len / dx).round() as usize;
+            if len < dx * (1.0 - 1e-6) {
+                return Err(self.reporter().other(
+                    key,
+                    format!(
+                        "{key} is {len} m thick along {}, less than dx_m = {dx}: it holds \
+                         no particle; make it at least dx_m thick",
+                        ["x", "y", "z"][a]
+                    ),
+                ));
+            }
+            cell[a] = len / n[a] as Real;
+        }
+        Ok((n, cell))
+    }
+
+    /// Why a fluid block holds no particle: the rule `worst` (of [`Self::fluid_particles`])
+    /// rejected most of its lattice; `body` and `outlet` are the first that rejected one.
+    fn empty_block_why(
+        &self,
+        worst: usize,
+        geometry: &Geometry,
+        body: Option<usize>,
+        outlet: Option<usize>,
+        dx: Real,
+    ) -> String {
+        let domain = geometry.domain();
+        match worst {
+            0 => format!(
+                "lies outside the domain [{:?} .. {:?}] m",
+                domain.min.0, domain.max.0
+            ),
+            1 => "lies outside every container (box or prism): move it inside one".into(),
+            2 => {
+                let b = body.unwrap_or(0);
+                let name = &geometry.solids()[b].name;
+                format!("lies inside the solid body of solid[{b}] (\"{name}\")")
+            }
+            3 => format!(
+                "is everywhere closer than fluid_clearance_over_dx * dx_m = {} m to a \
+                 wall: make it larger than twice the clearance",
+                self.fluid_clearance_over_dx * dx
+            ),
+            4 => format!("lies inside outlet[{}]", outlet.unwrap_or(0)),
+            _ => "lies entirely inside earlier fluid blocks".into(),
+        }
     }
 
     /// The scene with every default made explicit: boundary layers, solid names, the domain's
@@ -523,4 +527,19 @@ impl SceneSpec {
         out.stop = Some(self.resolved_stop());
         Ok(out)
     }
+}
+
+/// The centres of an n[0] x n[1] x n[2] lattice of `cell`-sized cells from `min`, x fastest.
+fn lattice(min: Vec3, n: [usize; 3], cell: Vec3) -> impl Iterator<Item = Vec3> {
+    (0..n[2]).flat_map(move |iz| {
+        (0..n[1]).flat_map(move |iy| {
+            (0..n[0]).map(move |ix| {
+                min + Vec3::new(
+                    (ix as Real + 0.5) * cell[0],
+                    (iy as Real + 0.5) * cell[1],
+                    (iz as Real + 0.5) * cell[2],
+                )
+            })
+        })
+    })
 }

@@ -101,6 +101,20 @@ impl SceneSpec {
         let c = Check {
             r: Reporter { file: &self.origin },
         };
+        self.validate_run(&c)?;
+        self.validate_material(&c)?;
+        self.validate_solver(&c)?;
+        self.validate_domain(&c)?;
+        self.validate_stop(&c)?;
+        for (i, s) in self.solids.iter().enumerate() {
+            validate_solid(&c, &format!("solid[{i}]"), s)?;
+        }
+        self.validate_fluid(&c)?;
+        self.validate_probes(&c)
+    }
+
+    /// The name, spacing, times, gravity and the boundary's layout.
+    fn validate_run(&self, c: &Check) -> Result<(), SceneError> {
         let r = c.r;
         if self.name.trim().is_empty() {
             return Err(r.value("name", "\"\"", "a non-empty scene name"));
@@ -127,6 +141,12 @@ impl SceneSpec {
             ));
         }
         c.non_negative("fluid_clearance_over_dx", self.fluid_clearance_over_dx)?;
+        Ok(())
+    }
+
+    /// The fluid, the rheology, wall slip and settling.
+    fn validate_material(&self, c: &Check) -> Result<(), SceneError> {
+        let r = c.r;
         c.positive("fluid.density_kg_m3", self.fluid.density_kg_m3)?;
         if let Some(v) = &self.fluid.initial_velocity_m_s {
             c.finite3("fluid.initial_velocity_m_s", v)?;
@@ -143,14 +163,13 @@ impl SceneSpec {
             c.finite("settling.until_s", st.until_s)?;
             c.positive("settling.viscosity_pa_s", st.viscosity_pa_s)?;
         }
-        self.validate_solver(&c)?;
-        self.validate_domain(&c)?;
-        self.validate_stop(&c)?;
-        for (i, s) in self.solids.iter().enumerate() {
-            validate_solid(&c, &format!("solid[{i}]"), s)?;
-        }
+        Ok(())
+    }
+
+    /// The fluid blocks (at least one) and the outlets.
+    fn validate_fluid(&self, c: &Check) -> Result<(), SceneError> {
         if self.fluid_blocks.is_empty() {
-            return Err(r.other(
+            return Err(c.r.other(
                 "fluid_block",
                 "the scene has no fluid: add a [[fluid_block]] table with min_m and max_m".into(),
             ));
@@ -162,64 +181,29 @@ impl SceneSpec {
             c.finite3(&format!("outlet[{i}].point_m"), &o.point_m)?;
             c.direction(&format!("outlet[{i}].normal"), &o.normal)?;
         }
+        Ok(())
+    }
+
+    /// The probes: unique non-empty names, each well formed.
+    fn validate_probes(&self, c: &Check) -> Result<(), SceneError> {
         let mut names: Vec<&str> = Vec::new();
         for (i, p) in self.probes.iter().enumerate() {
             let key = format!("probe[{i}]");
             let name = p.name();
             if name.trim().is_empty() {
-                return Err(r.value(&format!("{key}.name"), "\"\"", "a non-empty probe name"));
+                return Err(c
+                    .r
+                    .value(&format!("{key}.name"), "\"\"", "a non-empty probe name"));
             }
             if names.contains(&name) {
-                return Err(r.value(
+                return Err(c.r.value(
                     &format!("{key}.name"),
                     format!("{name:?}"),
                     "a name no other probe has",
                 ));
             }
             names.push(name);
-            match p {
-                ProbeSpec::CountPast {
-                    point_m, normal, ..
-                } => {
-                    c.finite3(&format!("{key}.point_m"), point_m)?;
-                    c.direction(&format!("{key}.normal"), normal)?;
-                }
-                ProbeSpec::CountSlow {
-                    min_m,
-                    max_m,
-                    max_speed_m_s,
-                    ..
-                } => {
-                    c.corners(&key, min_m, max_m)?;
-                    c.positive(&format!("{key}.max_speed_m_s"), *max_speed_m_s)?;
-                }
-                ProbeSpec::Front {
-                    origin_m,
-                    direction,
-                    within_point_m,
-                    within_normal,
-                    ..
-                } => {
-                    c.finite3(&format!("{key}.origin_m"), origin_m)?;
-                    c.direction(&format!("{key}.direction"), direction)?;
-                    match (within_point_m, within_normal) {
-                        (Some(p), Some(n)) => {
-                            c.finite3(&format!("{key}.within_point_m"), p)?;
-                            c.direction(&format!("{key}.within_normal"), n)?;
-                        }
-                        (None, None) => {}
-                        (Some(_), None) | (None, Some(_)) => {
-                            return Err(r.other(
-                                &format!("{key}.within_normal"),
-                                format!(
-                                    "{key}: within_point_m and within_normal go together: give \
-                                     both or neither"
-                                ),
-                            ))
-                        }
-                    }
-                }
-            }
+            validate_probe(c, &key, p)?;
         }
         Ok(())
     }
@@ -242,89 +226,8 @@ impl SceneSpec {
             ));
         }
         c.opt_positive("solver.max_density_error", s.max_density_error)?;
-        c.opt_positive("solver.viscosity_tolerance", s.viscosity_tolerance)?;
-        if s.viscosity_max_iterations == Some(0) {
-            return Err(c
-                .r
-                .value("solver.viscosity_max_iterations", 0, "an integer >= 1"));
-        }
-        if let Some(f) = s.viscosity_boundary_factor {
-            c.non_negative("solver.viscosity_boundary_factor", f)?;
-        }
-        if let Some(f) = s.viscosity_stabilisation {
-            if !s
-                .viscosity_operator
-                .is_some_and(ViscosityOperatorKind::takes_stabilisation)
-            {
-                return Err(c.r.other(
-                    "solver.viscosity_stabilisation",
-                    "solver.viscosity_stabilisation applies to viscosity_operator = \
-                     \"stress_divergence\" or \"stress_divergence_deferred\" only: remove \
-                     the key or set solver.viscosity_operator to one of them"
-                        .to_string(),
-                ));
-            }
-            c.non_negative("solver.viscosity_stabilisation", f)?;
-        }
-        if s.viscosity_preconditioner == Some(ViscosityPreconditionerKind::TwoLevel)
-            && s.viscosity_operator == Some(ViscosityOperatorKind::StressDivergence)
-        {
-            return Err(c.r.other(
-                "solver.viscosity_preconditioner",
-                "solver.viscosity_preconditioner = \"two_level\" applies to the Laplacian \
-                 solve (viscosity_operator = \"laplacian\" or \"stress_divergence_deferred\"), \
-                 not to \"stress_divergence\""
-                    .to_string(),
-            ));
-        }
-        let dfsph_keys = [
-            ("density_tolerance", s.density_tolerance.is_some()),
-            ("divergence_tolerance", s.divergence_tolerance.is_some()),
-            ("divergence_solver", s.divergence_solver.is_some()),
-            ("min_iterations", s.min_iterations.is_some()),
-            ("max_iterations", s.max_iterations.is_some()),
-        ];
-        let wcsph_keys = [
-            ("sound_speed_m_s", s.sound_speed_m_s.is_some()),
-            ("delta", s.delta.is_some()),
-            ("cfl_acoustic", s.cfl_acoustic.is_some()),
-        ];
-        let (foreign, own, other) = match s.integrator {
-            IntegratorKind::Dfsph => (&wcsph_keys[..], "dfsph", "wcsph"),
-            IntegratorKind::Wcsph => (&dfsph_keys[..], "wcsph", "dfsph"),
-        };
-        if let Some((k, _)) = foreign.iter().find(|(_, set)| *set) {
-            return Err(c.r.other(
-                &format!("solver.{k}"),
-                format!(
-                    "solver.{k} applies to integrator = \"{other}\" only, but the integrator is \
-                     \"{own}\": remove the key or set solver.integrator = \"{other}\""
-                ),
-            ));
-        }
-        c.opt_positive("solver.density_tolerance", s.density_tolerance)?;
-        c.opt_positive("solver.divergence_tolerance", s.divergence_tolerance)?;
-        let d = crate::sph::DfsphParams::default();
-        let (lo, hi) = (
-            s.min_iterations.unwrap_or(d.min_iterations),
-            s.max_iterations.unwrap_or(d.max_iterations),
-        );
-        if hi == 0 {
-            return Err(c.r.value("solver.max_iterations", hi, "an integer >= 1"));
-        }
-        if lo > hi {
-            return Err(c.r.value(
-                "solver.min_iterations",
-                lo,
-                &format!("an integer <= solver.max_iterations = {hi}"),
-            ));
-        }
-        c.opt_positive("solver.sound_speed_m_s", s.sound_speed_m_s)?;
-        if let Some(v) = s.delta {
-            c.non_negative("solver.delta", v)?;
-        }
-        c.opt_positive("solver.cfl_acoustic", s.cfl_acoustic)?;
-        Ok(())
+        validate_viscosity_solver(c, s)?;
+        validate_pressure_solver(c, s)
     }
 
     fn validate_domain(&self, c: &Check) -> Result<(), SceneError> {
@@ -399,6 +302,148 @@ impl SceneSpec {
     }
 }
 
+/// The viscosity solve's keys: tolerance, iterations, boundary factor, and the options that
+/// apply to some operators only.
+fn validate_viscosity_solver(c: &Check, s: &SolverSpec) -> Result<(), SceneError> {
+    c.opt_positive("solver.viscosity_tolerance", s.viscosity_tolerance)?;
+    if s.viscosity_max_iterations == Some(0) {
+        return Err(c
+            .r
+            .value("solver.viscosity_max_iterations", 0, "an integer >= 1"));
+    }
+    if let Some(f) = s.viscosity_boundary_factor {
+        c.non_negative("solver.viscosity_boundary_factor", f)?;
+    }
+    if let Some(f) = s.viscosity_stabilisation {
+        if !s
+            .viscosity_operator
+            .is_some_and(ViscosityOperatorKind::takes_stabilisation)
+        {
+            return Err(c.r.other(
+                "solver.viscosity_stabilisation",
+                "solver.viscosity_stabilisation applies to viscosity_operator = \
+                 \"stress_divergence\" or \"stress_divergence_deferred\" only: remove \
+                 the key or set solver.viscosity_operator to one of them"
+                    .to_string(),
+            ));
+        }
+        c.non_negative("solver.viscosity_stabilisation", f)?;
+    }
+    if s.viscosity_preconditioner == Some(ViscosityPreconditionerKind::TwoLevel)
+        && s.viscosity_operator == Some(ViscosityOperatorKind::StressDivergence)
+    {
+        return Err(c.r.other(
+            "solver.viscosity_preconditioner",
+            "solver.viscosity_preconditioner = \"two_level\" applies to the Laplacian \
+             solve (viscosity_operator = \"laplacian\" or \"stress_divergence_deferred\"), \
+             not to \"stress_divergence\""
+                .to_string(),
+        ));
+    }
+    Ok(())
+}
+
+/// The pressure solver's keys: those of the other integrator are errors; tolerances and
+/// iteration bounds.
+fn validate_pressure_solver(c: &Check, s: &SolverSpec) -> Result<(), SceneError> {
+    let dfsph_keys = [
+        ("density_tolerance", s.density_tolerance.is_some()),
+        ("divergence_tolerance", s.divergence_tolerance.is_some()),
+        ("divergence_solver", s.divergence_solver.is_some()),
+        ("min_iterations", s.min_iterations.is_some()),
+        ("max_iterations", s.max_iterations.is_some()),
+    ];
+    let wcsph_keys = [
+        ("sound_speed_m_s", s.sound_speed_m_s.is_some()),
+        ("delta", s.delta.is_some()),
+        ("cfl_acoustic", s.cfl_acoustic.is_some()),
+    ];
+    let (foreign, own, other) = match s.integrator {
+        IntegratorKind::Dfsph => (&wcsph_keys[..], "dfsph", "wcsph"),
+        IntegratorKind::Wcsph => (&dfsph_keys[..], "wcsph", "dfsph"),
+    };
+    if let Some((k, _)) = foreign.iter().find(|(_, set)| *set) {
+        return Err(c.r.other(
+            &format!("solver.{k}"),
+            format!(
+                "solver.{k} applies to integrator = \"{other}\" only, but the integrator is \
+                 \"{own}\": remove the key or set solver.integrator = \"{other}\""
+            ),
+        ));
+    }
+    c.opt_positive("solver.density_tolerance", s.density_tolerance)?;
+    c.opt_positive("solver.divergence_tolerance", s.divergence_tolerance)?;
+    let d = crate::sph::DfsphParams::default();
+    let (lo, hi) = (
+        s.min_iterations.unwrap_or(d.min_iterations),
+        s.max_iterations.unwrap_or(d.max_iterations),
+    );
+    if hi == 0 {
+        return Err(c.r.value("solver.max_iterations", hi, "an integer >= 1"));
+    }
+    if lo > hi {
+        return Err(c.r.value(
+            "solver.min_iterations",
+            lo,
+            &format!("an integer <= solver.max_iterations = {hi}"),
+        ));
+    }
+    c.opt_positive("solver.sound_speed_m_s", s.sound_speed_m_s)?;
+    if let Some(v) = s.delta {
+        c.non_negative("solver.delta", v)?;
+    }
+    c.opt_positive("solver.cfl_acoustic", s.cfl_acoustic)?;
+    Ok(())
+}
+
+/// One probe's points and directions.
+fn validate_probe(c: &Check, key: &str, p: &ProbeSpec) -> Result<(), SceneError> {
+    match p {
+        ProbeSpec::CountPast {
+            point_m, normal, ..
+        } => {
+            c.finite3(&format!("{key}.point_m"), point_m)?;
+            c.direction(&format!("{key}.normal"), normal)?;
+        }
+        ProbeSpec::CountSlow {
+            min_m,
+            max_m,
+            max_speed_m_s,
+            ..
+        } => {
+            c.corners(&key, min_m, max_m)?;
+            c.positive(&format!("{key}.max_speed_m_s"), *max_speed_m_s)?;
+        }
+        ProbeSpec::Front {
+            origin_m,
+            direction,
+            within_point_m,
+            within_normal,
+            ..
+        } => {
+            c.finite3(&format!("{key}.origin_m"), origin_m)?;
+            c.direction(&format!("{key}.direction"), direction)?;
+            match (within_point_m, within_normal) {
+                (Some(p), Some(n)) => {
+                    c.finite3(&format!("{key}.within_point_m"), p)?;
+                    c.direction(&format!("{key}.within_normal"), n)?;
+                }
+                (None, None) => {}
+                (Some(_), None) | (None, Some(_)) => {
+                    return Err(c.r.other(
+                        &format!("{key}.within_normal"),
+                        format!(
+                            "{key}: within_point_m and within_normal go together: give \
+                             both or neither"
+                        ),
+                    ))
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 fn validate_solid(c: &Check, key: &str, s: &SolidSpec) -> Result<(), SceneError> {
     let k = |name: &str| format!("{key}.{name}");
     if let Some(t) = s.remove_at_s() {
@@ -410,19 +455,7 @@ fn validate_solid(c: &Check, key: &str, s: &SolidSpec) -> Result<(), SceneError>
             max_m,
             open_faces,
             ..
-        } => {
-            c.corners(key, min_m, max_m)?;
-            let mut open = [false; 6];
-            for f in open_faces {
-                open[f.index()] = true;
-            }
-            if open.iter().all(|o| *o) {
-                return Err(c.r.other(
-                    &k("open_faces"),
-                    format!("{key}.open_faces: all six faces are open, so the box has no wall"),
-                ));
-            }
-        }
+        } => validate_box(c, key, min_m, max_m, open_faces)?,
         SolidSpec::Plane {
             point_m, normal, ..
         } => {
@@ -434,21 +467,7 @@ fn validate_solid(c: &Check, key: &str, s: &SolidSpec) -> Result<(), SceneError>
             edge1_m,
             edge2_m,
             ..
-        } => {
-            c.finite3(&k("corner_m"), corner_m)?;
-            c.direction(&k("edge1_m"), edge1_m)?;
-            c.direction(&k("edge2_m"), edge2_m)?;
-            let dot: Real = (0..3).map(|a| edge1_m[a] * edge2_m[a]).sum();
-            let n1: Real = edge1_m.iter().map(|x| x * x).sum::<Real>().sqrt();
-            let n2: Real = edge2_m.iter().map(|x| x * x).sum::<Real>().sqrt();
-            if dot.abs() > 1e-6 * n1 * n2 {
-                return Err(c.r.value(
-                    &k("edge2_m"),
-                    fmt_v3(edge2_m),
-                    &format!("an edge perpendicular to edge1_m = {}", fmt_v3(edge1_m)),
-                ));
-            }
-        }
+        } => validate_rectangle(c, key, corner_m, edge1_m, edge2_m)?,
         SolidSpec::Cylinder {
             center_m,
             radius_m,
@@ -469,71 +488,138 @@ fn validate_solid(c: &Check, key: &str, s: &SolidSpec) -> Result<(), SceneError>
             ..
         } => {
             extent(c, key, *from_m, *to_m)?;
-            let n = polygon_m.len();
-            if n < 3 {
-                return Err(c.r.value(
-                    &k("polygon_m"),
-                    format!("a list of {n} vertices"),
-                    "at least 3 vertices [u, v]",
-                ));
-            }
-            for (i, v) in polygon_m.iter().enumerate() {
-                if !(v[0].is_finite() && v[1].is_finite()) {
-                    return Err(c.r.value(
-                        &format!("{key}.polygon_m[{i}]"),
-                        format!("[{}, {}]", v[0], v[1]),
-                        "two finite numbers",
-                    ));
-                }
-                let w = polygon_m[(i + 1) % n];
-                if *v == w {
-                    return Err(c.r.other(
-                        &k("polygon_m"),
-                        format!(
-                            "{key}.polygon_m: vertices {i} and {} coincide: remove the duplicate",
-                            (i + 1) % n
-                        ),
-                    ));
-                }
-            }
-            let area = polygon_signed_area(polygon_m);
-            let (mut lo, mut hi) = ([Real::INFINITY; 2], [Real::NEG_INFINITY; 2]);
-            for v in polygon_m {
-                for a in 0..2 {
-                    lo[a] = lo[a].min(v[a]);
-                    hi[a] = hi[a].max(v[a]);
-                }
-            }
-            let diag2 = (hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2);
-            if area.abs() <= 1e-12 * diag2 {
-                return Err(c.r.other(
-                    &k("polygon_m"),
-                    format!("{key}.polygon_m has zero area: its vertices are collinear"),
-                ));
-            }
-            if let Some((a, b)) = polygon_crossing(polygon_m) {
-                return Err(c.r.other(
-                    &k("polygon_m"),
-                    format!(
-                        "{key}.polygon_m intersects itself (edges {a} and {b} cross): list the \
-                         vertices in order around the polygon"
-                    ),
-                ));
-            }
-            if let Some(e) = open_edges.iter().find(|e| **e >= n) {
-                return Err(c.r.value(
-                    &k("open_edges"),
-                    e,
-                    &format!("edge indices < {n} (the polygon has {n} edges)"),
-                ));
-            }
-            if !caps && (0..n).all(|e| open_edges.contains(&e)) {
-                return Err(c.r.other(
-                    &k("open_edges"),
-                    format!("{key}: every edge is open and caps = false, so the prism has no wall"),
-                ));
-            }
+            validate_polygon(c, key, polygon_m)?;
+            validate_open_edges(c, key, polygon_m.len(), open_edges, *caps)?;
         }
+    }
+    Ok(())
+}
+
+/// A box: ordered corners and at least one face that is a wall.
+fn validate_box(
+    c: &Check,
+    key: &str,
+    min_m: &V3,
+    max_m: &V3,
+    open_faces: &[Face],
+) -> Result<(), SceneError> {
+    c.corners(key, min_m, max_m)?;
+    let mut open = [false; 6];
+    for f in open_faces {
+        open[f.index()] = true;
+    }
+    if open.iter().all(|o| *o) {
+        return Err(c.r.other(
+            &format!("{key}.open_faces"),
+            format!("{key}.open_faces: all six faces are open, so the box has no wall"),
+        ));
+    }
+    Ok(())
+}
+
+/// A rectangle: a finite corner and two perpendicular edges.
+fn validate_rectangle(
+    c: &Check,
+    key: &str,
+    corner_m: &V3,
+    edge1_m: &V3,
+    edge2_m: &V3,
+) -> Result<(), SceneError> {
+    let k = |name: &str| format!("{key}.{name}");
+    c.finite3(&k("corner_m"), corner_m)?;
+    c.direction(&k("edge1_m"), edge1_m)?;
+    c.direction(&k("edge2_m"), edge2_m)?;
+    let dot: Real = (0..3).map(|a| edge1_m[a] * edge2_m[a]).sum();
+    let n1: Real = edge1_m.iter().map(|x| x * x).sum::<Real>().sqrt();
+    let n2: Real = edge2_m.iter().map(|x| x * x).sum::<Real>().sqrt();
+    if dot.abs() > 1e-6 * n1 * n2 {
+        return Err(c.r.value(
+            &k("edge2_m"),
+            fmt_v3(edge2_m),
+            &format!("an edge perpendicular to edge1_m = {}", fmt_v3(edge1_m)),
+        ));
+    }
+    Ok(())
+}
+
+/// A prism's polygon: at least 3 finite vertices, no two consecutive equal, a non-zero area and
+/// no crossing edges.
+fn validate_polygon(c: &Check, key: &str, polygon_m: &[[Real; 2]]) -> Result<(), SceneError> {
+    let k = |name: &str| format!("{key}.{name}");
+    let n = polygon_m.len();
+    if n < 3 {
+        return Err(c.r.value(
+            &k("polygon_m"),
+            format!("a list of {n} vertices"),
+            "at least 3 vertices [u, v]",
+        ));
+    }
+    for (i, v) in polygon_m.iter().enumerate() {
+        if !(v[0].is_finite() && v[1].is_finite()) {
+            return Err(c.r.value(
+                &format!("{key}.polygon_m[{i}]"),
+                format!("[{}, {}]", v[0], v[1]),
+                "two finite numbers",
+            ));
+        }
+        let w = polygon_m[(i + 1) % n];
+        if *v == w {
+            return Err(c.r.other(
+                &k("polygon_m"),
+                format!(
+                    "{key}.polygon_m: vertices {i} and {} coincide: remove the duplicate",
+                    (i + 1) % n
+                ),
+            ));
+        }
+    }
+    let area = polygon_signed_area(polygon_m);
+    let (mut lo, mut hi) = ([Real::INFINITY; 2], [Real::NEG_INFINITY; 2]);
+    for v in polygon_m {
+        for a in 0..2 {
+            lo[a] = lo[a].min(v[a]);
+            hi[a] = hi[a].max(v[a]);
+        }
+    }
+    let diag2 = (hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2);
+    if area.abs() <= 1e-12 * diag2 {
+        return Err(c.r.other(
+            &k("polygon_m"),
+            format!("{key}.polygon_m has zero area: its vertices are collinear"),
+        ));
+    }
+    if let Some((a, b)) = polygon_crossing(polygon_m) {
+        return Err(c.r.other(
+            &k("polygon_m"),
+            format!(
+                "{key}.polygon_m intersects itself (edges {a} and {b} cross): list the \
+                 vertices in order around the polygon"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// A prism's open edges: indices below the polygon's `n` edges, and some wall left.
+fn validate_open_edges(
+    c: &Check,
+    key: &str,
+    n: usize,
+    open_edges: &[usize],
+    caps: bool,
+) -> Result<(), SceneError> {
+    if let Some(e) = open_edges.iter().find(|e| **e >= n) {
+        return Err(c.r.value(
+            &format!("{key}.open_edges"),
+            e,
+            &format!("edge indices < {n} (the polygon has {n} edges)"),
+        ));
+    }
+    if !caps && (0..n).all(|e| open_edges.contains(&e)) {
+        return Err(c.r.other(
+            &format!("{key}.open_edges"),
+            format!("{key}: every edge is open and caps = false, so the prism has no wall"),
+        ));
     }
     Ok(())
 }
