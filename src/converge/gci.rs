@@ -224,65 +224,30 @@ pub fn analyse(points: &[(Real, Real)], noise_floor: Real) -> Analysis {
         a.explanation = "two spacings: the finest value, +- their difference, no order".into();
         return a;
     }
+    three_spacings(&mut a, &pts, range);
+    a
+}
+
+/// The three finest of `pts` (finest first; their values spread over `range`): the observed
+/// order, and the Richardson estimate with GCI_fine21 where it applies, else the finest value
+/// +- 1.25 x range.
+fn three_spacings(a: &mut Analysis, pts: &[(Real, Real)], range: Real) {
     let (h1, h2, h3) = (pts[0].0, pts[1].0, pts[2].0);
-    let (phi2, phi3) = (pts[1].1, pts[2].1);
+    let (phi1, phi2, phi3) = (pts[0].1, pts[1].1, pts[2].1);
     let (r21, r32) = (h2 / h1, h3 / h2);
     a.r21 = Some(r21);
     a.r32 = Some(r32);
     let (eps21, eps32) = (phi2 - phi1, phi3 - phi2);
-    let fallback = SAFETY_FACTOR * range;
     a.order = observed_order(r21, r32, eps21, eps32);
-    let no_extrapolation = |a: &mut Analysis, v: Verdict, why: String| {
-        a.verdict = v;
-        a.uncertainty = Some(fallback);
-        a.explanation = format!("{why}: no extrapolation; the finest value, +- 1.25 x range");
+    let p = match extrapolation_order(eps21, eps32, a.order) {
+        Ok(p) => p,
+        Err((v, why)) => {
+            a.verdict = v;
+            a.uncertainty = Some(SAFETY_FACTOR * range);
+            a.explanation = format!("{why}: no extrapolation; the finest value, +- 1.25 x range");
+            return;
+        }
     };
-    if eps21 == 0.0 || eps32 == 0.0 {
-        no_extrapolation(
-            &mut a,
-            Verdict::Indeterminate,
-            format!("one difference is zero (eps21 = {eps21:.3e}, eps32 = {eps32:.3e})"),
-        );
-        return a;
-    }
-    let Some(p) = a.order else {
-        no_extrapolation(
-            &mut a,
-            Verdict::Indeterminate,
-            "no observed order solves Eq. 4".into(),
-        );
-        return a;
-    };
-    if eps32 / eps21 < 0.0 {
-        no_extrapolation(
-            &mut a,
-            Verdict::Oscillatory,
-            format!(
-                "the differences change sign (eps32/eps21 = {:.3})",
-                eps32 / eps21
-            ),
-        );
-        return a;
-    }
-    if p <= 0.0 {
-        no_extrapolation(
-            &mut a,
-            Verdict::Divergent,
-            format!("the differences do not shrink under refinement (p = {p:.2})"),
-        );
-        return a;
-    }
-    if !(ORDER_RANGE.0..=ORDER_RANGE.1).contains(&p) {
-        no_extrapolation(
-            &mut a,
-            Verdict::OrderOutOfRange,
-            format!(
-                "observed order p = {p:.2} outside [{}, {}]",
-                ORDER_RANGE.0, ORDER_RANGE.1
-            ),
-        );
-        return a;
-    }
     let rp = r21.powf(p);
     let ext = richardson(phi1, phi2, r21, p);
     let gci = SAFETY_FACTOR * eps21.abs() / (rp - 1.0);
@@ -293,7 +258,52 @@ pub fn analyse(points: &[(Real, Real)], noise_floor: Real) -> Analysis {
     a.gci_fine_rel = (phi1 != 0.0).then(|| gci / phi1.abs());
     a.explanation =
         format!("monotone, observed order p = {p:.2}: Richardson estimate +- GCI_fine21");
-    a
+}
+
+/// The observed order `order` where the differences eps21, eps32 allow an extrapolation with
+/// it; else the verdict and why not.
+fn extrapolation_order(
+    eps21: Real,
+    eps32: Real,
+    order: Option<Real>,
+) -> Result<Real, (Verdict, String)> {
+    if eps21 == 0.0 || eps32 == 0.0 {
+        return Err((
+            Verdict::Indeterminate,
+            format!("one difference is zero (eps21 = {eps21:.3e}, eps32 = {eps32:.3e})"),
+        ));
+    }
+    let Some(p) = order else {
+        return Err((
+            Verdict::Indeterminate,
+            "no observed order solves Eq. 4".into(),
+        ));
+    };
+    if eps32 / eps21 < 0.0 {
+        return Err((
+            Verdict::Oscillatory,
+            format!(
+                "the differences change sign (eps32/eps21 = {:.3})",
+                eps32 / eps21
+            ),
+        ));
+    }
+    if p <= 0.0 {
+        return Err((
+            Verdict::Divergent,
+            format!("the differences do not shrink under refinement (p = {p:.2})"),
+        ));
+    }
+    if !(ORDER_RANGE.0..=ORDER_RANGE.1).contains(&p) {
+        return Err((
+            Verdict::OrderOutOfRange,
+            format!(
+                "observed order p = {p:.2} outside [{}, {}]",
+                ORDER_RANGE.0, ORDER_RANGE.1
+            ),
+        ));
+    }
+    Ok(p)
 }
 
 #[cfg(test)]

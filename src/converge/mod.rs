@@ -249,56 +249,7 @@ pub fn run(
             restraint: case.restraint,
             span_s: case.test.end_time_s(),
         });
-        let t_run = Instant::now();
-        let mut ran = false;
-        let run = cache.get_or_run(case, || {
-            ran = true;
-            let mut on_step = |_: &crate::sph::World, r: &crate::sph::StepReport| {
-                on_event(Event::Step {
-                    time_s: r.time.max(0.0),
-                });
-            };
-            Run::simulate(
-                case,
-                Hooks {
-                    on_step: Some(&mut on_step),
-                    on_sample: None,
-                },
-            )
-            .map_err(ConvergeError::Case)
-        })?;
-        let mut record = RunRecord {
-            dx_m: case.dx_m,
-            restraint: case.restraint,
-            key: case.key(),
-            status: if ran {
-                RunStatus::Computed
-            } else {
-                RunStatus::Cached
-            },
-            wall_s: t_run.elapsed().as_secs_f64(),
-            simulation_wall_s: None,
-            fluid_particles: None,
-            particle_mass_kg: None,
-            steps: None,
-            stop: None,
-            message: None,
-        };
-        let outcome = match run {
-            Run::Finished { outcome } => {
-                record.simulation_wall_s = Some(outcome.wall_s);
-                record.fluid_particles = Some(outcome.fluid_particles);
-                record.particle_mass_kg = Some(particle_mass(&outcome));
-                record.steps = Some(outcome.steps);
-                record.stop = Some(outcome.stop.clone());
-                Some(outcome)
-            }
-            Run::Diverged { message } => {
-                record.status = RunStatus::Diverged;
-                record.message = Some(message);
-                None
-            }
-        };
+        let (record, outcome) = run_case(case, &cache, on_event)?;
         on_event(Event::Done {
             index,
             record: record.clone(),
@@ -306,6 +257,78 @@ pub fn run(
         runs.push(record);
         outcomes.push((case.dx_m, case.restraint, outcome));
     }
+    Ok(report(job, &outcomes, runs, &cache, t0))
+}
+
+/// One run of the ladder through `cache` (a step event per solver step when it runs): its
+/// record, and its outcome unless it diverged.
+fn run_case(
+    case: &ConcreteCase,
+    cache: &SimCache,
+    on_event: &mut dyn FnMut(Event),
+) -> Result<(RunRecord, Option<Outcome>), ConvergeError> {
+    let t_run = Instant::now();
+    let mut ran = false;
+    let run = cache.get_or_run(case, || {
+        ran = true;
+        let mut on_step = |_: &crate::sph::World, r: &crate::sph::StepReport| {
+            on_event(Event::Step {
+                time_s: r.time.max(0.0),
+            });
+        };
+        Run::simulate(
+            case,
+            Hooks {
+                on_step: Some(&mut on_step),
+                on_sample: None,
+            },
+        )
+        .map_err(ConvergeError::Case)
+    })?;
+    let mut record = RunRecord {
+        dx_m: case.dx_m,
+        restraint: case.restraint,
+        key: case.key(),
+        status: if ran {
+            RunStatus::Computed
+        } else {
+            RunStatus::Cached
+        },
+        wall_s: t_run.elapsed().as_secs_f64(),
+        simulation_wall_s: None,
+        fluid_particles: None,
+        particle_mass_kg: None,
+        steps: None,
+        stop: None,
+        message: None,
+    };
+    let outcome = match run {
+        Run::Finished { outcome } => {
+            record.simulation_wall_s = Some(outcome.wall_s);
+            record.fluid_particles = Some(outcome.fluid_particles);
+            record.particle_mass_kg = Some(particle_mass(&outcome));
+            record.steps = Some(outcome.steps);
+            record.stop = Some(outcome.stop.clone());
+            Some(outcome)
+        }
+        Run::Diverged { message } => {
+            record.status = RunStatus::Diverged;
+            record.message = Some(message);
+            None
+        }
+    };
+    Ok((record, outcome))
+}
+
+/// The ladder's report: the QoIs of the `outcomes` (dx, restraint, outcome) at the job's times
+/// (or the default times), the runs and the provenance.
+fn report(
+    job: &ConvergeJob,
+    outcomes: &[(Real, bool, Option<Outcome>)],
+    runs: Vec<RunRecord>,
+    cache: &SimCache,
+    t0: Instant,
+) -> ConvergeReport {
     let spacings = job.spacings();
     let times = match &job.times_s {
         Some(t) => t.clone(),
@@ -315,15 +338,15 @@ pub fn run(
         .iter()
         .map(|&dx| Rung {
             dx_m: dx,
-            b: find(&outcomes, dx, true),
-            nb: find(&outcomes, dx, false),
+            b: find(outcomes, dx, true),
+            nb: find(outcomes, dx, false),
         })
         .collect();
     let qois = quantities(job.case.test.kind(), job.restraint, &rungs, &times);
     let (v, c) = crate::output::version();
     let mut finest = job.case.with_restraint(job.restraint.runs()[0]);
     finest.dx_m = *spacings.last().expect("validated: two spacings or more");
-    Ok(ConvergeReport {
+    ConvergeReport {
         name: job.name.clone(),
         test: job.case.test.kind().to_string(),
         mix: job.case.mix.name.clone(),
@@ -345,7 +368,7 @@ pub fn run(
             cache_dir: job.cache_dir.display().to_string(),
         },
         runs,
-    })
+    }
 }
 
 #[cfg(test)]

@@ -91,99 +91,135 @@ pub fn quantities(
         .find_map(|r| r.b.or(r.nb))
         .map(|o| (particle_mass(o), count_scale(o)));
     let (mass_floor, count_floor) = coarsest.unwrap_or((0.0, 0.0));
+    if test == "vfunnel" {
+        vfunnel_quantities(restraint, rungs, times_s, mass_floor)
+    } else {
+        lbox_quantities(restraint, rungs, times_s, count_floor)
+    }
+}
+
+/// One QoI: its value `f` at each rung (None where not finite), analysed with noise `floor`.
+fn qoi(
+    rungs: &[Rung<'_>],
+    id: String,
+    label: String,
+    unit: &str,
+    floor: Real,
+    f: &dyn Fn(&Rung<'_>) -> Option<Real>,
+) -> QoiResult {
+    let values: Vec<DxValue> = rungs
+        .iter()
+        .map(|r| DxValue {
+            dx_m: r.dx_m,
+            value: f(r).filter(|v| v.is_finite()),
+        })
+        .collect();
+    let pts: Vec<(Real, Real)> = values
+        .iter()
+        .filter_map(|v| v.value.map(|x| (v.dx_m, x)))
+        .collect();
+    QoiResult {
+        id,
+        label,
+        unit: unit.into(),
+        analysis: analyse(&pts, floor),
+        values,
+    }
+}
+
+/// The V-funnel's QoIs, each run: outflow time, (once) the fill mass, the outflow mass at
+/// each time.
+fn vfunnel_quantities(
+    restraint: RestraintMode,
+    rungs: &[Rung<'_>],
+    times_s: &[Real],
+    mass_floor: Real,
+) -> Vec<QoiResult> {
     let mut out = Vec::new();
-    let mut push = |id: String,
-                    label: String,
-                    unit: &str,
-                    floor: Real,
-                    f: &dyn Fn(&Rung<'_>) -> Option<Real>| {
-        let values: Vec<DxValue> = rungs
-            .iter()
-            .map(|r| DxValue {
-                dx_m: r.dx_m,
-                value: f(r).filter(|v| v.is_finite()),
-            })
-            .collect();
-        let pts: Vec<(Real, Real)> = values
-            .iter()
-            .filter_map(|v| v.value.map(|x| (v.dx_m, x)))
-            .collect();
-        out.push(QoiResult {
-            id,
-            label,
-            unit: unit.into(),
-            analysis: analyse(&pts, floor),
-            values,
-        });
-    };
-    let runs = restraint.runs();
-    for (k, &r) in runs.iter().enumerate() {
+    for (k, &r) in restraint.runs().iter().enumerate() {
         let tag = if r { "b" } else { "nb" };
-        if test == "vfunnel" {
-            push(
-                format!("{tag}.outflow_time"),
-                format!("outflow time ({tag})"),
-                "s",
-                0.0,
-                &|g| g.get(r).and_then(|o| o.outflow_time_s),
-            );
-            if k == 0 {
-                // the same material at both restraint settings
-                push(
-                    "fill_mass".into(),
-                    "fill mass".into(),
-                    "kg",
-                    mass_floor,
-                    &|g| g.get(r).map(|o| o.fill_mass_kg),
-                );
-            }
-            for &t in times_s {
-                push(
-                    format!("{tag}.mass_at_{}s", t_text(t)),
-                    format!("outflow mass at {} s ({tag})", t_text(t)),
-                    "kg",
-                    mass_floor,
-                    &|g| g.get(r).map(|o| o.at(&o.outflow_mass_kg, t)),
-                );
-            }
-        } else {
-            for &t in times_s {
-                push(
-                    format!("{tag}.n_pass_at_{}s", t_text(t)),
-                    format!("N_pass at {} s ({tag}, per 12,980)", t_text(t)),
-                    "particles",
-                    count_floor,
-                    &|g| g.get(r).map(|o| o.at(&o.n_pass, t) * count_scale(o)),
-                );
-            }
+        out.push(qoi(
+            rungs,
+            format!("{tag}.outflow_time"),
+            format!("outflow time ({tag})"),
+            "s",
+            0.0,
+            &|g| g.get(r).and_then(|o| o.outflow_time_s),
+        ));
+        if k == 0 {
+            // the same material at both restraint settings
+            out.push(qoi(
+                rungs,
+                "fill_mass".into(),
+                "fill mass".into(),
+                "kg",
+                mass_floor,
+                &|g| g.get(r).map(|o| o.fill_mass_kg),
+            ));
+        }
+        for &t in times_s {
+            out.push(qoi(
+                rungs,
+                format!("{tag}.mass_at_{}s", t_text(t)),
+                format!("outflow mass at {} s ({tag})", t_text(t)),
+                "kg",
+                mass_floor,
+                &|g| g.get(r).map(|o| o.at(&o.outflow_mass_kg, t)),
+            ));
         }
     }
-    if test != "vfunnel" {
-        if restraint == RestraintMode::Both {
-            for &t in times_s {
-                push(
-                    format!("delta_n_at_{}s", t_text(t)),
-                    format!("Delta N at {} s (per 12,980)", t_text(t)),
-                    "particles",
-                    count_floor,
-                    &|g| {
-                        let (b, nb) = (g.b?, g.nb?);
-                        Some((nb.at(&nb.n_pass, t) - b.at(&b.n_pass, t)) * count_scale(b))
-                    },
-                );
-            }
+    out
+}
+
+/// The L-box's QoIs: N_pass of each run at each time, Delta N (both runs), the flow front of
+/// each run at each time.
+fn lbox_quantities(
+    restraint: RestraintMode,
+    rungs: &[Rung<'_>],
+    times_s: &[Real],
+    count_floor: Real,
+) -> Vec<QoiResult> {
+    let mut out = Vec::new();
+    let runs = restraint.runs();
+    for &r in runs {
+        let tag = if r { "b" } else { "nb" };
+        for &t in times_s {
+            out.push(qoi(
+                rungs,
+                format!("{tag}.n_pass_at_{}s", t_text(t)),
+                format!("N_pass at {} s ({tag}, per 12,980)", t_text(t)),
+                "particles",
+                count_floor,
+                &|g| g.get(r).map(|o| o.at(&o.n_pass, t) * count_scale(o)),
+            ));
         }
-        for &r in runs {
-            let tag = if r { "b" } else { "nb" };
-            for &t in times_s {
-                push(
-                    format!("{tag}.front_at_{}s", t_text(t)),
-                    format!("flow front at {} s ({tag})", t_text(t)),
-                    "m",
-                    0.0,
-                    &|g| g.get(r).map(|o| o.at(&o.front_m, t)),
-                );
-            }
+    }
+    if restraint == RestraintMode::Both {
+        for &t in times_s {
+            out.push(qoi(
+                rungs,
+                format!("delta_n_at_{}s", t_text(t)),
+                format!("Delta N at {} s (per 12,980)", t_text(t)),
+                "particles",
+                count_floor,
+                &|g| {
+                    let (b, nb) = (g.b?, g.nb?);
+                    Some((nb.at(&nb.n_pass, t) - b.at(&b.n_pass, t)) * count_scale(b))
+                },
+            ));
+        }
+    }
+    for &r in runs {
+        let tag = if r { "b" } else { "nb" };
+        for &t in times_s {
+            out.push(qoi(
+                rungs,
+                format!("{tag}.front_at_{}s", t_text(t)),
+                format!("flow front at {} s ({tag})", t_text(t)),
+                "m",
+                0.0,
+                &|g| g.get(r).map(|o| o.at(&o.front_m, t)),
+            ));
         }
     }
     out

@@ -197,59 +197,17 @@ pub fn build(p: &Profile, out: &Path, cache: &Path, quiet: bool) -> Result<Repor
         }
     }
     // L-box: series 1 and 2, 2 and 3 columns
-    let mut lbox = Vec::new();
-    if let Some(recs) = timed(
+    let lbox = timed(
         &mut stages,
         &format!("L-box series x columns (dx = {} m)", p.lbox_dx_m),
         || run_study(series_study(p), &out.join("studies").join("series"), quiet),
-    ) {
-        for r in recs {
-            let (Some(b), Some(nb)) = (&r.b, &r.nb) else {
-                continue;
-            };
-            let columns = match &r.case.test {
-                crate::concrete::TestSpec::Lbox(l) => l.layout().map(|x| x.columns).unwrap_or(0),
-                _ => 0,
-            };
-            lbox.push(LboxSeries {
-                mix: r.case.mix.name.clone(),
-                columns,
-                fluid_particles: b.fluid_particles,
-                delta_n: DeltaN::of(b, nb).curve(),
-                front_nb_m: TimeCurve {
-                    time_s: nb.time_s.clone(),
-                    value: nb.front_m.clone(),
-                },
-            });
-        }
-    }
+    )
+    .map(lbox_series)
+    .unwrap_or_default();
     let heat_map = timed(
         &mut stages,
         &format!("L-box theta_f x phi (dx = {} m)", p.lbox_dx_m),
-        || {
-            let (recs, _) =
-                run_study(heat_study(p), &out.join("studies").join("theta_phi"), quiet)?;
-            let (nt, np) = (p.heat_theta_f.len(), p.heat_phi.len());
-            let mut grid = vec![vec![None; np]; nt];
-            // grid order: theta_f slowest
-            for (k, r) in recs.iter().enumerate() {
-                if let (Some(b), Some(nb)) = (&r.b, &r.nb) {
-                    let m = DeltaN::of(b, nb).max().0;
-                    if k / np < nt {
-                        grid[k / np][k % np] = m.is_finite().then_some(m);
-                    }
-                }
-            }
-            Ok((
-                HeatMap {
-                    mix: "series2".into(),
-                    theta_f_rad: p.heat_theta_f.clone(),
-                    phi_rad: p.heat_phi.clone(),
-                    max_delta_n: grid,
-                },
-                "ok".to_string(),
-            ))
-        },
+        || heat_map_stage(p, out, quiet),
     );
     // V-funnel ladders, both series, restraint on (sharing the fits' cache)
     let mut convergence = Vec::new();
@@ -257,21 +215,7 @@ pub fn build(p: &Profile, out: &Path, cache: &Path, quiet: bool) -> Result<Repor
         let got = timed(
             &mut stages,
             &format!("V-funnel ladder {mix} (dx = {:?} m)", p.converge_ladder_m),
-            || {
-                let job = ConvergeJob::vfunnel(
-                    book.get(mix)?,
-                    p.converge_ladder_m.clone(),
-                    p.converge_end_s,
-                    cache,
-                );
-                let r = converge::run(&job, &mut |_| {})?;
-                converge::output::write(&out.join("converge").join(mix), &r)?;
-                let status = format!(
-                    "{} simulations run, {} from the cache",
-                    r.provenance.simulations_run, r.provenance.simulations_cached
-                );
-                Ok((r, status))
-            },
+            || ladder_stage(p, &book, mix, out, cache),
         );
         if let Some(r) = got {
             convergence.push(r);
@@ -300,6 +244,80 @@ pub fn build(p: &Profile, out: &Path, cache: &Path, quiet: bool) -> Result<Repor
         checks: super::checks(&inputs),
         inputs,
     })
+}
+
+/// The L-box pairs of the series study's cases that have both runs.
+fn lbox_series(recs: Vec<sweep::CaseRecord>) -> Vec<LboxSeries> {
+    let mut lbox = Vec::new();
+    for r in recs {
+        let (Some(b), Some(nb)) = (&r.b, &r.nb) else {
+            continue;
+        };
+        let columns = match &r.case.test {
+            crate::concrete::TestSpec::Lbox(l) => l.layout().map(|x| x.columns).unwrap_or(0),
+            _ => 0,
+        };
+        lbox.push(LboxSeries {
+            mix: r.case.mix.name.clone(),
+            columns,
+            fluid_particles: b.fluid_particles,
+            delta_n: DeltaN::of(b, nb).curve(),
+            front_nb_m: TimeCurve {
+                time_s: nb.time_s.clone(),
+                value: nb.front_m.clone(),
+            },
+        });
+    }
+    lbox
+}
+
+/// The theta_f x phi stage: the study's max Delta N on the grid (None for a failed case).
+fn heat_map_stage(p: &Profile, out: &Path, quiet: bool) -> Result<(HeatMap, String), ReportError> {
+    let (recs, _) = run_study(heat_study(p), &out.join("studies").join("theta_phi"), quiet)?;
+    let (nt, np) = (p.heat_theta_f.len(), p.heat_phi.len());
+    let mut grid = vec![vec![None; np]; nt];
+    // grid order: theta_f slowest
+    for (k, r) in recs.iter().enumerate() {
+        if let (Some(b), Some(nb)) = (&r.b, &r.nb) {
+            let m = DeltaN::of(b, nb).max().0;
+            if k / np < nt {
+                grid[k / np][k % np] = m.is_finite().then_some(m);
+            }
+        }
+    }
+    Ok((
+        HeatMap {
+            mix: "series2".into(),
+            theta_f_rad: p.heat_theta_f.clone(),
+            phi_rad: p.heat_phi.clone(),
+            max_delta_n: grid,
+        },
+        "ok".to_string(),
+    ))
+}
+
+/// The V-funnel ladder of one series, restraint on: run through `cache`, written under
+/// `out/converge/MIX`.
+fn ladder_stage(
+    p: &Profile,
+    book: &MixBook,
+    mix: &str,
+    out: &Path,
+    cache: &Path,
+) -> Result<(converge::ConvergeReport, String), ReportError> {
+    let job = ConvergeJob::vfunnel(
+        book.get(mix)?,
+        p.converge_ladder_m.clone(),
+        p.converge_end_s,
+        cache,
+    );
+    let r = converge::run(&job, &mut |_| {})?;
+    converge::output::write(&out.join("converge").join(mix), &r)?;
+    let status = format!(
+        "{} simulations run, {} from the cache",
+        r.provenance.simulations_run, r.provenance.simulations_cached
+    );
+    Ok((r, status))
 }
 
 /// The fit stage of one series: `data/MIX.csv` fitted at the profile's resolution, the fitted
