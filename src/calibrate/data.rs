@@ -126,11 +126,6 @@ impl Series {
 
     /// Parses CSV text (`path` for messages).
     pub fn parse(text: &str, path: &Path) -> Result<Series, DataError> {
-        let err = |line: usize, message: String| DataError {
-            file: path.to_path_buf(),
-            line,
-            message,
-        };
         let mut s = Series {
             path: path.to_path_buf(),
             time_s: vec![],
@@ -150,83 +145,20 @@ impl Series {
                 continue;
             }
             if let Some(c) = line.strip_prefix('#') {
-                if let Some((k, v)) = c.split_once(':') {
-                    let k = k.trim().to_lowercase();
-                    if !k.is_empty() && !k.contains(' ') {
-                        s.header_line.insert(k.clone(), n);
-                        s.header.insert(k, v.trim().to_string());
-                    }
-                }
+                s.header_comment(c, n);
                 continue;
             }
-            let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-            if fields.len() != 2 {
-                return Err(err(
-                    n,
-                    format!("{} fields: expected two, time_s,mass_kg", fields.len()),
-                ));
-            }
-            let parsed = (fields[0].parse::<Real>(), fields[1].parse::<Real>());
-            let (t, m) = match parsed {
-                (Ok(t), Ok(m)) => (t, m),
-                _ if !seen_row && s.time_s.is_empty() && is_header(&fields) => {
-                    seen_row = true;
-                    continue;
-                }
-                _ => {
-                    return Err(err(
-                        n,
-                        format!(
-                            "\"{line}\": expected two numbers, time [s] and mass [kg] (a header \
-                             line time_s,mass_kg may come first)"
-                        ),
-                    ))
-                }
+            let Some((t, m)) = s.row(line, n, &mut seen_row)? else {
+                continue;
             };
-            seen_row = true;
-            if !t.is_finite() {
-                return Err(err(
-                    n,
-                    format!("time {t}: expected a finite number of seconds"),
-                ));
-            }
-            if !(m.is_finite() && m >= 0.0) {
-                return Err(err(n, format!("mass {m}: expected a finite value >= 0 kg")));
-            }
-            if let Some(&prev) = s.time_s.last() {
-                if !(t > prev) {
-                    return Err(err(
-                        n,
-                        format!("time {t} after {prev}: times must be strictly increasing"),
-                    ));
-                }
-            }
-            if let Some(&prev) = s.mass_kg.last() {
-                if m < prev {
-                    let drop = prev - m;
-                    if drop > NOISE_FRACTION * max_mass {
-                        return Err(err(
-                            n,
-                            format!(
-                                "mass falls from {prev} to {m} kg, more than {:.0} % of the \
-                                 largest mass so far: expected a non-decreasing outflow mass",
-                                100.0 * NOISE_FRACTION
-                            ),
-                        ));
-                    }
-                    s.warnings.push(format!(
-                        "{}:{n}: mass falls from {prev} to {m} kg (scale noise?)",
-                        path.display()
-                    ));
-                }
-            }
+            s.check_point(t, m, n, max_mass)?;
             max_mass = max_mass.max(m);
             s.time_s.push(t);
             s.mass_kg.push(m);
             s.line.push(n);
         }
         if s.time_s.len() < 3 {
-            return Err(err(
+            return Err(s.err(
                 0,
                 format!(
                     "{} data points: expected at least 3 lines of time_s,mass_kg",
@@ -235,6 +167,102 @@ impl Series {
             ));
         }
         Ok(s)
+    }
+
+    /// An error at line `line` (0: the whole file).
+    fn err(&self, line: usize, message: String) -> DataError {
+        DataError {
+            file: self.path.clone(),
+            line,
+            message,
+        }
+    }
+
+    /// A comment line `# key: value` (line `n`, without the `#`) into the header; other
+    /// comments are ignored.
+    fn header_comment(&mut self, c: &str, n: usize) {
+        if let Some((k, v)) = c.split_once(':') {
+            let k = k.trim().to_lowercase();
+            if !k.is_empty() && !k.contains(' ') {
+                self.header_line.insert(k.clone(), n);
+                self.header.insert(k, v.trim().to_string());
+            }
+        }
+    }
+
+    /// Data line `n`'s time and mass; None for a header line (time_s,mass_kg) before the
+    /// first row. `seen_row` is set once a row or the header has been read.
+    fn row(
+        &self,
+        line: &str,
+        n: usize,
+        seen_row: &mut bool,
+    ) -> Result<Option<(Real, Real)>, DataError> {
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != 2 {
+            return Err(self.err(
+                n,
+                format!("{} fields: expected two, time_s,mass_kg", fields.len()),
+            ));
+        }
+        let parsed = (fields[0].parse::<Real>(), fields[1].parse::<Real>());
+        let (t, m) = match parsed {
+            (Ok(t), Ok(m)) => (t, m),
+            _ if !*seen_row && self.time_s.is_empty() && is_header(&fields) => {
+                *seen_row = true;
+                return Ok(None);
+            }
+            _ => {
+                return Err(self.err(
+                    n,
+                    format!(
+                        "\"{line}\": expected two numbers, time [s] and mass [kg] (a header \
+                         line time_s,mass_kg may come first)"
+                    ),
+                ))
+            }
+        };
+        *seen_row = true;
+        Ok(Some((t, m)))
+    }
+
+    /// The point (`t`, `m`) of line `n` against the series so far (largest mass `max_mass`):
+    /// finite, times strictly increasing, the mass falling by scale noise at most (a warning).
+    fn check_point(&mut self, t: Real, m: Real, n: usize, max_mass: Real) -> Result<(), DataError> {
+        if !t.is_finite() {
+            return Err(self.err(n, format!("time {t}: expected a finite number of seconds")));
+        }
+        if !(m.is_finite() && m >= 0.0) {
+            return Err(self.err(n, format!("mass {m}: expected a finite value >= 0 kg")));
+        }
+        if let Some(&prev) = self.time_s.last() {
+            if !(t > prev) {
+                return Err(self.err(
+                    n,
+                    format!("time {t} after {prev}: times must be strictly increasing"),
+                ));
+            }
+        }
+        if let Some(&prev) = self.mass_kg.last() {
+            if m < prev {
+                let drop = prev - m;
+                if drop > NOISE_FRACTION * max_mass {
+                    return Err(self.err(
+                        n,
+                        format!(
+                            "mass falls from {prev} to {m} kg, more than {:.0} % of the \
+                             largest mass so far: expected a non-decreasing outflow mass",
+                            100.0 * NOISE_FRACTION
+                        ),
+                    ));
+                }
+                self.warnings.push(format!(
+                    "{}:{n}: mass falls from {prev} to {m} kg (scale noise?)",
+                    self.path.display()
+                ));
+            }
+        }
+        Ok(())
     }
 }
 

@@ -109,6 +109,28 @@ impl LBoxSpec {
                 x_m: vec![],
             });
         }
+        self.check_rows()?;
+        let d = b.diameter_m;
+        let (columns, gap, wall_gap) = self.columns_across()?;
+        let y_m = (0..columns)
+            .map(|k| wall_gap + 0.5 * d + k as Real * (d + gap))
+            .collect();
+        let x_m = (0..b.rows)
+            .map(|r| self.tower_length_m + b.first_row_m + r as Real * b.row_pitch_m)
+            .collect();
+        Ok(BarLayout {
+            columns,
+            gap_m: gap,
+            wall_gap_m: wall_gap,
+            y_m,
+            x_m,
+        })
+    }
+
+    /// The rows along the flow (rows > 0): bars that neither overlap, cut the gate nor reach
+    /// past the trough.
+    fn check_rows(&self) -> Result<(), GeometryError> {
+        let b = &self.bars;
         positive("bars.diameter_m", b.diameter_m)?;
         positive("bars.row_pitch_m", b.row_pitch_m)?;
         positive("bars.first_row_m", b.first_row_m)?;
@@ -142,7 +164,16 @@ impl LBoxSpec {
                 ),
             ));
         }
-        let (columns, gap, wall_gap) = match (b.columns, b.gap_m) {
+        Ok(())
+    }
+
+    /// The bars across the width (rows > 0): (columns, gap between bars, gap at the walls), m,
+    /// from the columns (equal gaps), the gap (as many as fit) or both.
+    fn columns_across(&self) -> Result<(u32, Real, Real), GeometryError> {
+        let b = &self.bars;
+        let w = self.width_m;
+        let d = b.diameter_m;
+        Ok(match (b.columns, b.gap_m) {
             (None, None) => {
                 return Err(gerr(
                     "bars",
@@ -196,19 +227,6 @@ impl LBoxSpec {
                 }
                 (n, g, wall)
             }
-        };
-        let y_m = (0..columns)
-            .map(|k| wall_gap + 0.5 * d + k as Real * (d + gap))
-            .collect();
-        let x_m = (0..b.rows)
-            .map(|r| self.tower_length_m + b.first_row_m + r as Real * b.row_pitch_m)
-            .collect();
-        Ok(BarLayout {
-            columns,
-            gap_m: gap,
-            wall_gap_m: wall_gap,
-            y_m,
-            x_m,
         })
     }
 

@@ -42,6 +42,57 @@ pub(super) fn map_fit(
         .collect();
     let n = fin.len();
     let (lo, hi) = s.range();
+    let dmax = fin.iter().fold(Real::NEG_INFINITY, |h, p| h.max(p.0));
+    let (alpha, beta) = affine_map(s, &fin)?;
+    let c: Vec<Real> = (0..y.len())
+        .map(|i| {
+            fin.iter()
+                .map(|(d, f)| f[i] - s.at(alpha + beta * d)[i])
+                .sum::<Real>()
+                / n.max(1) as Real
+        })
+        .collect();
+    let model = |d: Real| -> Vec<Real> {
+        s.at(alpha + beta * d)
+            .iter()
+            .zip(&c)
+            .map(|(a, b)| a + b)
+            .collect()
+    };
+    // the minimum over the d whose mapped coarse d lies in the surrogate's range
+    let (x0, x1) = ((lo - alpha) / beta, (hi - alpha) / beta);
+    let (a, b) = (x0.min(x1).max(range.0), x0.max(x1).min(range.1));
+    let minimum = if b > a {
+        minimise(&|d| rms_diff(&model(d), y), a, b)?
+    } else {
+        dmax
+    };
+    let slope: Vec<Real> = s
+        .slope(alpha + beta * minimum)
+        .iter()
+        .map(|g| g * beta)
+        .collect();
+    let jitter_pa = jitter(&fin, &slope, &model);
+    let white = white_se(&slope, rms_diff(&model(minimum), y), y.len());
+    let j = jitter_pa.unwrap_or(0.0);
+    let se_pa = (white * white + j * j * (1.0 + 1.0 / n as Real)).sqrt();
+    Ok(MapFit {
+        alpha,
+        beta,
+        minimum,
+        slope,
+        jitter_pa,
+        se_pa,
+        points: n,
+    })
+}
+
+/// The map d_coarse = alpha + beta d_fine, (alpha, beta), that brings the surrogate `s`
+/// closest to the fine curves `fin` (d_sigma, masses): beta in [0.25, 4] where the fine
+/// points span enough of d_sigma, else 1; alpha best for beta within the surrogate's range.
+fn affine_map(s: &Surrogate, fin: &[(Real, &Vec<Real>)]) -> Result<(Real, Real), FitError> {
+    let n = fin.len();
+    let (lo, hi) = s.range();
     let (dmin, dmax) = fin
         .iter()
         .fold((Real::INFINITY, Real::NEG_INFINITY), |(l, h), p| {
@@ -73,37 +124,19 @@ pub(super) fn map_fit(
     } else {
         1.0
     };
-    let alpha = best_alpha(beta)?;
-    let c: Vec<Real> = (0..y.len())
-        .map(|i| {
-            fin.iter()
-                .map(|(d, f)| f[i] - s.at(alpha + beta * d)[i])
-                .sum::<Real>()
-                / n.max(1) as Real
-        })
-        .collect();
-    let model = |d: Real| -> Vec<Real> {
-        s.at(alpha + beta * d)
-            .iter()
-            .zip(&c)
-            .map(|(a, b)| a + b)
-            .collect()
-    };
-    // the minimum over the d whose mapped coarse d lies in the surrogate's range
-    let (x0, x1) = ((lo - alpha) / beta, (hi - alpha) / beta);
-    let (a, b) = (x0.min(x1).max(range.0), x0.max(x1).min(range.1));
-    let minimum = if b > a {
-        minimise(&|d| rms_diff(&model(d), y), a, b)?
-    } else {
-        dmax
-    };
-    let slope: Vec<Real> = s
-        .slope(alpha + beta * minimum)
-        .iter()
-        .map(|g| g * beta)
-        .collect();
+    Ok((best_alpha(beta)?, beta))
+}
+
+/// The d_sigma-equivalent scatter of the fine curves `fin` about `model` along `slope`, Pa
+/// (None below 3 points or with a flat slope).
+fn jitter(
+    fin: &[(Real, &Vec<Real>)],
+    slope: &[Real],
+    model: &dyn Fn(Real) -> Vec<Real>,
+) -> Option<Real> {
+    let n = fin.len();
     let jj: Real = slope.iter().map(|x| x * x).sum();
-    let jitter_pa = (n > 2 && jj > 0.0).then(|| {
+    (n > 2 && jj > 0.0).then(|| {
         let ss: Real = fin
             .iter()
             .map(|(d, f)| {
@@ -118,18 +151,6 @@ pub(super) fn map_fit(
             })
             .sum();
         (ss / (n - 2) as Real).sqrt()
-    });
-    let white = white_se(&slope, rms_diff(&model(minimum), y), y.len());
-    let j = jitter_pa.unwrap_or(0.0);
-    let se_pa = (white * white + j * j * (1.0 + 1.0 / n as Real)).sqrt();
-    Ok(MapFit {
-        alpha,
-        beta,
-        minimum,
-        slope,
-        jitter_pa,
-        se_pa,
-        points: n,
     })
 }
 

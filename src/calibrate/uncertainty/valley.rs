@@ -112,7 +112,57 @@ pub(super) fn trace_valley(
     let mean_width = 0.5 * ((b.a_pa.1 - b.a_pa.0) + (b.b_pa.1 - b.b_pa.0));
     let h = STEP_FRACTION * mean_width;
     let v2 = [-v1[1], v1[0]];
-    let at = |q: [Real; 2], t: Real, d: [Real; 2]| [q[0] + t * d[0], q[1] + t * d[1]];
+    let centres = station_centres(b, p, v1, h, mean_width);
+    // every point of every station, simulated together
+    let mut pts = Vec::new();
+    let mut owner = Vec::new();
+    for (s, &d) in centres.iter().enumerate() {
+        let q = at(p, d, v2);
+        for k in VALLEY_ACROSS {
+            if d == 0.0 && k == 0.0 {
+                continue;
+            }
+            let x = at(q, k * h, v1);
+            if b.contains(x) {
+                pts.push(x);
+                owner.push(s);
+            }
+        }
+    }
+    let evals = obj.simulate_batch(&pts)?;
+    let mut out = Vec::new();
+    for (s, &d) in centres.iter().enumerate() {
+        let q = at(p, d, v2);
+        let mine = pts
+            .iter()
+            .zip(&evals)
+            .zip(&owner)
+            .filter(|(_, &o)| o == s)
+            .map(|((x, e), _)| (x, e));
+        if let Some(station) = station(obj, q, d, v1, h, mine) {
+            out.push(station);
+        }
+    }
+    Ok((out.len() >= 2).then_some(out))
+}
+
+/// `q` + `t` `d`.
+fn at(q: [Real; 2], t: Real, d: [Real; 2]) -> [Real; 2] {
+    [q[0] + t * d[0], q[1] + t * d[1]]
+}
+
+/// The stations' offsets from `p` along the valley (normal to `v1`): 0 and, on either side,
+/// the farthest reach up to VALLEY_REACH x `mean_width` whose scan across (steps `h` along
+/// `v1`) lies in the bounds, else has at least 3 points in them; none on a side where even
+/// 2 h does not.
+fn station_centres(
+    b: &Bounds,
+    p: [Real; 2],
+    v1: [Real; 2],
+    h: Real,
+    mean_width: Real,
+) -> Vec<Real> {
+    let v2 = [-v1[1], v1[0]];
     let mut centres = Vec::new();
     for side in [-1.0, 0.0, 1.0] {
         if side == 0.0 {
@@ -148,73 +198,63 @@ pub(super) fn trace_valley(
             centres.push(side * reach);
         }
     }
-    // every point of every station, simulated together
-    let mut pts = Vec::new();
-    let mut owner = Vec::new();
-    for (s, &d) in centres.iter().enumerate() {
-        let q = at(p, d, v2);
-        for k in VALLEY_ACROSS {
-            if d == 0.0 && k == 0.0 {
-                continue;
-            }
-            let x = at(q, k * h, v1);
-            if b.contains(x) {
-                pts.push(x);
-                owner.push(s);
+    centres
+}
+
+/// The station centred at `q` (offset `d` along the valley) from its evaluated points
+/// `mine`: the parabola of the sum of squared residuals across the valley and its minimum
+/// (None where no parabola fits).
+fn station<'e>(
+    obj: &Objective<'_>,
+    q: [Real; 2],
+    d: Real,
+    v1: [Real; 2],
+    h: Real,
+    mine: impl Iterator<Item = (&'e [Real; 2], &'e Evaluation)>,
+) -> Option<(Station, Scan)> {
+    let mut rows = Vec::new();
+    let mut scan = Vec::new();
+    let mut lowest = (Real::INFINITY, 0.0);
+    for (x, e) in mine {
+        let t = (x[0] - q[0]) * v1[0] + (x[1] - q[1]) * v1[1];
+        let cost = obj.cost_of(e);
+        scan.push((*x, cost));
+        if let Some(o) = &e.outcome {
+            let r = obj.residuals(o);
+            let ssr: Real = r.iter().map(|x| x * x).sum();
+            rows.push((t, ssr));
+            if ssr < lowest.0 {
+                lowest = (ssr, t);
             }
         }
     }
-    let evals = obj.simulate_batch(&pts)?;
-    let mut out = Vec::new();
-    for (s, &d) in centres.iter().enumerate() {
-        let q = at(p, d, v2);
-        let mut rows = Vec::new();
-        let mut scan = Vec::new();
-        let mut lowest = (Real::INFINITY, 0.0);
-        for ((x, e), _) in pts.iter().zip(&evals).zip(&owner).filter(|(_, &o)| o == s) {
-            let t = (x[0] - q[0]) * v1[0] + (x[1] - q[1]) * v1[1];
-            let cost = obj.cost_of(e);
-            scan.push((*x, cost));
-            if let Some(o) = &e.outcome {
-                let r = obj.residuals(o);
-                let ssr: Real = r.iter().map(|x| x * x).sum();
-                rows.push((t, ssr));
-                if ssr < lowest.0 {
-                    lowest = (ssr, t);
-                }
-            }
-        }
-        let Some(fit) = Parabola::fit(&rows, h) else {
-            continue;
-        };
-        let c = fit.c;
-        let (tmin, tmax) = rows
-            .iter()
-            .fold((Real::INFINITY, Real::NEG_INFINITY), |(a, z), r| {
-                (a.min(r.0), z.max(r.0))
-            });
-        let vertex = (c[2] > 0.0).then(|| -c[1] / (2.0 * c[2]));
-        let inside = vertex.filter(|v| (tmin..=tmax).contains(v));
-        let t_star = match vertex {
-            Some(v) => v.clamp(tmin, tmax),
-            None => lowest.1,
-        };
-        let across_se = inside.and_then(|_| fit.vertex_se());
-        let ssr = (c[0] + c[1] * t_star + c[2] * t_star * t_star).max(0.0);
-        let lowest_cost = scan.iter().map(|&(_, c)| c).fold(Real::INFINITY, Real::min);
-        out.push((
-            Station {
-                along: d,
-                point: at(q, t_star, v1),
-                ssr,
-                ssr_se: fit.value_se(),
-                across_se,
-                lowest_cost,
-            },
-            scan,
-        ));
-    }
-    Ok((out.len() >= 2).then_some(out))
+    let fit = Parabola::fit(&rows, h)?;
+    let c = fit.c;
+    let (tmin, tmax) = rows
+        .iter()
+        .fold((Real::INFINITY, Real::NEG_INFINITY), |(a, z), r| {
+            (a.min(r.0), z.max(r.0))
+        });
+    let vertex = (c[2] > 0.0).then(|| -c[1] / (2.0 * c[2]));
+    let inside = vertex.filter(|v| (tmin..=tmax).contains(v));
+    let t_star = match vertex {
+        Some(v) => v.clamp(tmin, tmax),
+        None => lowest.1,
+    };
+    let across_se = inside.and_then(|_| fit.vertex_se());
+    let ssr = (c[0] + c[1] * t_star + c[2] * t_star * t_star).max(0.0);
+    let lowest_cost = scan.iter().map(|&(_, c)| c).fold(Real::INFINITY, Real::min);
+    Some((
+        Station {
+            along: d,
+            point: at(q, t_star, v1),
+            ssr,
+            ssr_se: fit.value_se(),
+            across_se,
+            lowest_cost,
+        },
+        scan,
+    ))
 }
 
 /// The valley's summary from its traced stations `st` (local weak direction `v1`, residual
