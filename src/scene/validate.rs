@@ -411,7 +411,7 @@ fn validate_probe(c: &Check, key: &str, p: &ProbeSpec) -> Result<(), SceneError>
             max_speed_m_s,
             ..
         } => {
-            c.corners(&key, min_m, max_m)?;
+            c.corners(key, min_m, max_m)?;
             c.positive(&format!("{key}.max_speed_m_s"), *max_speed_m_s)?;
         }
         ProbeSpec::Front {
