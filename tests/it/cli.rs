@@ -268,7 +268,7 @@ fn too_many_particles_are_refused_up_front_by_every_command() {
         );
         assert!(!out.exists(), "{args:?} wrote {}", out.display());
     }
-    // the default limit comes from the machine's memory: 1 um spacing cannot fit anywhere
+    // the default limit comes from the machine's memory: a 0.2 mm spacing fits nowhere
     let r = Command::new(env!("CARGO_BIN_EXE_calib"))
         .args([
             "sim",
