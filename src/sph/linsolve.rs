@@ -137,8 +137,56 @@ impl<T: Unknown> Pcg<T> {
             sys.apply(x, &mut self.ap);
         }
         let coarse = sys.has_coarse();
-        let (m, rz0) = {
-            let (sys, ap) = (&*sys, &self.ap);
+        let (m, rz0) = self.start(sys, x_is_zero, coarse, &residual);
+        let mut res = sys.measure_finish(m);
+        if !(res > stop.tolerance || *iterations < stop.min_iterations) {
+            return res;
+        }
+        let mut rz = if coarse {
+            let rz = self.precondition_coarse(sys);
+            self.p
+                .par_iter_mut()
+                .zip(self.z.par_iter())
+                .for_each(|(p, &z)| *p = z);
+            rz
+        } else {
+            rz0
+        };
+        while *iterations < stop.max_iterations {
+            *iterations += 1;
+            let pap = sys.apply_dot(&self.p, &mut self.ap);
+            if !(pap > 0.0) {
+                break;
+            }
+            let alpha = rz / pap;
+            let (m, rz_new) = self.update(sys, x, alpha, coarse);
+            res = sys.measure_finish(m);
+            if res <= stop.tolerance && *iterations >= stop.min_iterations {
+                break;
+            }
+            let rz_new = if coarse {
+                self.precondition_coarse(sys)
+            } else {
+                rz_new
+            };
+            let beta = rz_new / rz;
+            rz = rz_new;
+            self.next_direction(beta);
+        }
+        res
+    }
+
+    /// The first pass: r = residual(i, A x) (A x = 0 when `x_is_zero`), the measure's sum, and
+    /// (without a coarse level) z = p = M r with r . z.
+    fn start(
+        &mut self,
+        sys: &impl LinearSystem<T>,
+        x_is_zero: bool,
+        coarse: bool,
+        residual: &(impl Fn(usize, T) -> T + Sync),
+    ) -> (Real, Real) {
+        {
+            let ap = &self.ap;
             fused_sums(
                 self.r
                     .par_chunks_mut(CHUNK)
@@ -164,72 +212,53 @@ impl<T: Unknown> Pcg<T> {
                         (sm, sz)
                     }),
             )
-        };
-        let mut res = sys.measure_finish(m);
-        if !(res > stop.tolerance || *iterations < stop.min_iterations) {
-            return res;
         }
-        let mut rz = if coarse {
-            let rz = self.precondition_coarse(sys);
-            self.p
-                .par_iter_mut()
-                .zip(self.z.par_iter())
-                .for_each(|(p, &z)| *p = z);
-            rz
-        } else {
-            rz0
-        };
-        while *iterations < stop.max_iterations {
-            *iterations += 1;
-            let pap = sys.apply_dot(&self.p, &mut self.ap);
-            if !(pap > 0.0) {
-                break;
-            }
-            let alpha = rz / pap;
-            let (m, rz_new) = {
-                let (sys, p, ap) = (&*sys, &self.p, &self.ap);
-                fused_sums(
-                    x.par_chunks_mut(CHUNK)
-                        .zip(self.r.par_chunks_mut(CHUNK))
-                        .zip(self.z.par_chunks_mut(CHUNK))
-                        .enumerate()
-                        .map(|(c, ((xc, rc), zc))| {
-                            let base = c * CHUNK;
-                            let (mut sm, mut sz) = (0.0, 0.0);
-                            for l in 0..rc.len() {
-                                let i = base + l;
-                                xc[l] += p[i] * alpha;
-                                rc[l] -= ap[i] * alpha;
-                                let r = rc[l];
-                                sm += sys.measure_term(i, r);
-                                // z and r . z are wasted on the last iteration only.
-                                if !coarse {
-                                    let z = sys.precondition(i, r);
-                                    zc[l] = z;
-                                    sz += r.dot(z);
-                                }
+    }
+
+    /// One fused pass: x += alpha p, r -= alpha A p, the measure's sum, and (without a coarse
+    /// level) z = M r with r . z.
+    fn update(
+        &mut self,
+        sys: &impl LinearSystem<T>,
+        x: &mut [T],
+        alpha: Real,
+        coarse: bool,
+    ) -> (Real, Real) {
+        {
+            let (p, ap) = (&self.p, &self.ap);
+            fused_sums(
+                x.par_chunks_mut(CHUNK)
+                    .zip(self.r.par_chunks_mut(CHUNK))
+                    .zip(self.z.par_chunks_mut(CHUNK))
+                    .enumerate()
+                    .map(|(c, ((xc, rc), zc))| {
+                        let base = c * CHUNK;
+                        let (mut sm, mut sz) = (0.0, 0.0);
+                        for l in 0..rc.len() {
+                            let i = base + l;
+                            xc[l] += p[i] * alpha;
+                            rc[l] -= ap[i] * alpha;
+                            let r = rc[l];
+                            sm += sys.measure_term(i, r);
+                            // z and r . z are wasted on the last iteration only.
+                            if !coarse {
+                                let z = sys.precondition(i, r);
+                                zc[l] = z;
+                                sz += r.dot(z);
                             }
-                            (sm, sz)
-                        }),
-                )
-            };
-            res = sys.measure_finish(m);
-            if res <= stop.tolerance && *iterations >= stop.min_iterations {
-                break;
-            }
-            let rz_new = if coarse {
-                self.precondition_coarse(sys)
-            } else {
-                rz_new
-            };
-            let beta = rz_new / rz;
-            rz = rz_new;
-            self.p
-                .par_iter_mut()
-                .zip(self.z.par_iter())
-                .for_each(|(p, &z)| *p = z + *p * beta);
+                        }
+                        (sm, sz)
+                    }),
+            )
         }
-        res
+    }
+
+    /// p = z + beta p.
+    fn next_direction(&mut self, beta: Real) {
+        self.p
+            .par_iter_mut()
+            .zip(self.z.par_iter())
+            .for_each(|(p, &z)| *p = z + *p * beta);
     }
 
     /// z = coarse(r) + the pointwise preconditioner of r; returns r . z (chunk-ordered).

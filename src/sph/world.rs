@@ -140,27 +140,7 @@ macro_rules! stage {
 
 impl World {
     pub fn new(setup: WorldSetup) -> Result<World, SphError> {
-        let bad = |m: String| Err(SphError::Setup(m));
-        if !(setup.spacing > 0.0) || !(setup.smoothing_length > 0.0) || !(setup.rest_density > 0.0)
-        {
-            return bad("spacing, smoothing length and rest density must be > 0".into());
-        }
-        if !(setup.boundary_volume_m3 > 0.0) {
-            return bad("boundary particle volume must be > 0".into());
-        }
-        if setup.fluid_positions.is_empty() {
-            return bad("no fluid particles".into());
-        }
-        if setup.boundary_positions.len() != setup.boundary_solid.len() {
-            return bad("boundary_positions and boundary_solid differ in length".into());
-        }
-        if setup
-            .boundary_solid
-            .iter()
-            .any(|&s| s as usize >= setup.solids.len())
-        {
-            return bad("a boundary particle names a solid that does not exist".into());
-        }
+        check_setup(&setup)?;
         let kernel = CubicSpline::new(setup.smoothing_length);
         let grid = Grid::new(
             setup.domain_min,
@@ -170,18 +150,7 @@ impl World {
         )
         .map_err(SphError::Setup)?;
         let n = setup.fluid_positions.len();
-        let v0 = if setup.fluid_velocities.is_empty() {
-            vec![Vec3::ZERO; n]
-        } else if setup.fluid_velocities.len() == n {
-            setup.fluid_velocities.clone()
-        } else {
-            return bad("fluid_velocities must be empty or one per particle".into());
-        };
-        let mass = match setup.particle_mass_kg {
-            Some(m) if m.is_finite() && m > 0.0 => m,
-            Some(m) => return bad(format!("particle mass must be finite and > 0, not {m}")),
-            None => setup.rest_density * setup.spacing.powi(3),
-        };
+        let (v0, mass) = initial_velocities_and_mass(&setup)?;
         // the spacing of a cubic lattice whose cells hold one particle at rest density
         let rest_spacing = (mass / setup.rest_density).cbrt();
         let state = setup.rheology.initial_state();
@@ -556,4 +525,55 @@ impl World {
         }
         None
     }
+}
+
+/// The checks of a [`WorldSetup`] that [`World::new`] makes before building anything.
+fn check_setup(setup: &WorldSetup) -> Result<(), SphError> {
+    let bad = |m: String| Err(SphError::Setup(m));
+    if !(setup.spacing > 0.0) || !(setup.smoothing_length > 0.0) || !(setup.rest_density > 0.0) {
+        return bad("spacing, smoothing length and rest density must be > 0".into());
+    }
+    if !(setup.boundary_volume_m3 > 0.0) {
+        return bad("boundary particle volume must be > 0".into());
+    }
+    if setup.fluid_positions.is_empty() {
+        return bad("no fluid particles".into());
+    }
+    if setup.boundary_positions.len() != setup.boundary_solid.len() {
+        return bad("boundary_positions and boundary_solid differ in length".into());
+    }
+    if setup
+        .boundary_solid
+        .iter()
+        .any(|&s| s as usize >= setup.solids.len())
+    {
+        return bad("a boundary particle names a solid that does not exist".into());
+    }
+    if !setup.fluid_velocities.is_empty()
+        && setup.fluid_velocities.len() != setup.fluid_positions.len()
+    {
+        return bad("fluid_velocities must be empty or one per particle".into());
+    }
+    Ok(())
+}
+
+/// The initial fluid velocities (zero unless given) and the particle mass (given, or rest
+/// density x spacing^3).
+fn initial_velocities_and_mass(setup: &WorldSetup) -> Result<(Vec<Vec3>, Real), SphError> {
+    let n = setup.fluid_positions.len();
+    let v0 = if setup.fluid_velocities.is_empty() {
+        vec![Vec3::ZERO; n]
+    } else {
+        setup.fluid_velocities.clone()
+    };
+    let mass = match setup.particle_mass_kg {
+        Some(m) if m.is_finite() && m > 0.0 => m,
+        Some(m) => {
+            return Err(SphError::Setup(format!(
+                "particle mass must be finite and > 0, not {m}"
+            )))
+        }
+        None => setup.rest_density * setup.spacing.powi(3),
+    };
+    Ok((v0, mass))
 }

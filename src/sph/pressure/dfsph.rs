@@ -208,6 +208,39 @@ impl Dfsph {
         }) / n.max(1) as Real
     }
 
+    /// The initial active set: a compressed particle, or any interior one (so the bulk may
+    /// also carry tension); never a free-surface particle that is not compressed.
+    fn initial_active(&mut self, kind: Kind, density: &[Real]) {
+        let (res, f) = (&self.res, &self.factor);
+        self.active.par_iter_mut().enumerate().for_each(|(i, a)| {
+            *a = f[i] > 0.0
+                && match kind {
+                    Kind::Density => res[i] > 0.0 || density[i] >= SURFACE_DENSITY,
+                    Kind::Divergence => density[i] >= SURFACE_DENSITY,
+                }
+        });
+    }
+
+    /// Inactive particles compressed beyond the tolerance join the active set; returns how
+    /// many joined.
+    fn grow_active(&mut self, kind: Kind, density: &[Real], tol: Real) -> usize {
+        let (res, f) = (&self.res, &self.factor);
+        self.active
+            .par_iter_mut()
+            .enumerate()
+            .map(|(i, a)| {
+                let join = !*a
+                    && f[i] > 0.0
+                    && res[i] > tol
+                    && (kind == Kind::Density || density[i] >= SURFACE_DENSITY);
+                if join {
+                    *a = true;
+                }
+                join as usize
+            })
+            .sum::<usize>()
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn solve(
         &mut self,
@@ -234,18 +267,7 @@ impl Dfsph {
         let dt2 = dt * dt;
         // Residual of the uncorrected velocity and the initial active set.
         self.residual(kind, hood, v, density, dt, volume);
-        {
-            let (res, f) = (&self.res, &self.factor);
-            self.active.par_iter_mut().enumerate().for_each(|(i, a)| {
-                *a = f[i] > 0.0
-                    && match kind {
-                        // A compressed particle, or any interior one (so the bulk may also
-                        // carry tension); never a free-surface particle that is not compressed.
-                        Kind::Density => res[i] > 0.0 || density[i] >= SURFACE_DENSITY,
-                        Kind::Divergence => density[i] >= SURFACE_DENSITY,
-                    }
-            });
-        }
+        self.initial_active(kind, density);
         // Warm start: last step's kappa on the active set (density solver). The divergence
         // solver starts from zero: its warm-started kappa_v drifts along the near-null modes
         // of B B^T (a uniform offset does nothing in the bulk), and that drift then shows as a
@@ -297,23 +319,7 @@ impl Dfsph {
                 .for_each(|(o, (&vi, &d))| *o = vi - d * dt);
             self.residual(kind, hood, &vc, density, dt, volume);
             err = self.error(kind, density);
-            // Inactive particles compressed beyond the tolerance join the active set.
-            let (res, f) = (&self.res, &self.factor);
-            let grew = self
-                .active
-                .par_iter_mut()
-                .enumerate()
-                .map(|(i, a)| {
-                    let join = !*a
-                        && f[i] > 0.0
-                        && res[i] > tol
-                        && (kind == Kind::Density || density[i] >= SURFACE_DENSITY);
-                    if join {
-                        *a = true;
-                    }
-                    join as usize
-                })
-                .sum::<usize>();
+            let grew = self.grow_active(kind, density, tol);
             std::mem::swap(&mut vc, &mut self.u);
             if grew == 0 || iterations >= params.max_iterations {
                 v.copy_from_slice(&self.u);

@@ -183,6 +183,17 @@ impl StressDivergence {
             .par_iter_mut()
             .enumerate()
             .for_each(|(i, w)| *w = (1.0 - stab) * dt * 2.0 * mu[i] * m / rho[i]);
+        self.pairs_and_walls(sys, params);
+        self.block_jacobi(sys);
+    }
+
+    /// The pair weights V_j gf (`wf`), the stabiliser's pair coefficients (`kf`) and each
+    /// particle's slip-wall block.
+    fn pairs_and_walls(&mut self, sys: &StressSystem<'_>, params: &ViscosityParams) {
+        let m = sys.mass;
+        let (rho, mu) = (sys.density, sys.viscosity);
+        let dt = sys.dt;
+        let stab = sys.stabilisation;
         let eps = 0.01 * sys.smoothing_length * sys.smoothing_length;
         let c = 10.0 * dt * sys.laplacian_correction; // 2(d+2) dt [Weiler2018, Eq. 7]
         let slip = !sys.wall_drag.is_empty();
@@ -247,6 +258,12 @@ impl StressDivergence {
                     *wslot = q;
                 }
             });
+    }
+
+    /// The block-Jacobi preconditioner: the diagonal blocks m I + K_kk + stabiliser + slip.
+    fn block_jacobi(&mut self, sys: &StressSystem<'_>) {
+        let m = sys.mass;
+        let rho = sys.density;
         // diagonal blocks: m I + K_kk + stabiliser + slip
         let (weight, wall, kf) = (&self.weight, &self.wall, &self.kf);
         let op = sys.strain;

@@ -182,22 +182,7 @@ impl Weiler2018 {
                         add_outer(&mut w, x, kib);
                     }
                     if slip {
-                        let sb = sys.wall_drag[i];
-                        let nv = sb.normal;
-                        if nv.norm2() > 0.0 {
-                            // (n^T W n) n n^T (into the wall only) + drag (I - n n^T)
-                            let knn = if sb.approaching {
-                                nv.dot(w.mul_vec(nv))
-                            } else {
-                                0.0
-                            };
-                            let mut q = Sym3::default();
-                            add_outer(&mut q, nv, knn - sb.drag);
-                            q.0[0] += sb.drag;
-                            q.0[1] += sb.drag;
-                            q.0[2] += sb.drag;
-                            w = q;
-                        }
+                        w = slip_wall_block(w, &sys.wall_drag[i]);
                     }
                     for (a, b) in d.0.iter_mut().zip(w.0) {
                         *a += b;
@@ -209,35 +194,14 @@ impl Weiler2018 {
                             .unwrap_or(Sym3([1.0 / m, 1.0 / m, 1.0 / m, 0.0, 0.0, 0.0]));
                 }
             });
-        let coarse = match params.preconditioner {
-            ViscosityPreconditioner::TwoLevel { min_stiffness }
-                if self.stiffness.iter().any(|&s| s > min_stiffness) =>
-            {
-                self.coarse.aggregate(sys.positions, sys.spacing);
-                let (kf, wall) = (&self.kf, &self.wall);
-                let ok = self.coarse.assemble(
-                    |i| {
-                        let mut d = wall[i];
-                        d.0[0] += m;
-                        d.0[1] += m;
-                        d.0[2] += m;
-                        d
-                    },
-                    |i, emit| {
-                        let (ci, l) = (i / CHUNK, i % CHUNK);
-                        let fc = &sys.fluid.chunks[ci];
-                        let (lo, hi) = (fc.offsets[l] as usize, fc.offsets[l + 1] as usize);
-                        for ((&j, &x), &k) in
-                            fc.j[lo..hi].iter().zip(&fc.x[lo..hi]).zip(&kf[ci][lo..hi])
-                        {
-                            emit(j as usize, x, k);
-                        }
-                    },
-                );
-                ok.then_some(&mut self.coarse)
-            }
-            _ => None,
-        };
+        let coarse = coarse_level(
+            &mut self.coarse,
+            &params.preconditioner,
+            &self.stiffness,
+            &self.kf,
+            &self.wall,
+            sys,
+        );
         let mut op = Operator {
             sys,
             kf: &self.kf,
@@ -246,6 +210,70 @@ impl Weiler2018 {
             coarse,
         };
         super::solve_velocity(&mut op, &mut self.pcg, &mut self.rhs, m, params, v, dv)
+    }
+}
+
+/// The wall block of a particle next to a slip wall: the no-slip block's normal-normal part
+/// (into the wall only) plus the slip drag in the tangent plane, (n^T W n) n n^T + drag
+/// (I - n n^T).
+fn slip_wall_block(w: Sym3, sb: &SlipBlock) -> Sym3 {
+    let nv = sb.normal;
+    if nv.norm2() > 0.0 {
+        let knn = if sb.approaching {
+            nv.dot(w.mul_vec(nv))
+        } else {
+            0.0
+        };
+        let mut q = Sym3::default();
+        add_outer(&mut q, nv, knn - sb.drag);
+        q.0[0] += sb.drag;
+        q.0[1] += sb.drag;
+        q.0[2] += sb.drag;
+        q
+    } else {
+        w
+    }
+}
+
+/// The two-level preconditioner's coarse level for this solve, when it is asked for and some
+/// chunk is stiff enough; its Galerkin matrix from the pair coefficients `kf` and the wall
+/// blocks.
+fn coarse_level<'c>(
+    coarse: &'c mut Coarse,
+    preconditioner: &ViscosityPreconditioner,
+    stiffness: &[Real],
+    kf: &[Vec<Real>],
+    wall: &[Sym3],
+    sys: &ViscousSystem<'_>,
+) -> Option<&'c mut Coarse> {
+    let m = sys.mass;
+    match preconditioner {
+        ViscosityPreconditioner::TwoLevel { min_stiffness }
+            if stiffness.iter().any(|&s| s > *min_stiffness) =>
+        {
+            coarse.aggregate(sys.positions, sys.spacing);
+            let ok = coarse.assemble(
+                |i| {
+                    let mut d = wall[i];
+                    d.0[0] += m;
+                    d.0[1] += m;
+                    d.0[2] += m;
+                    d
+                },
+                |i, emit| {
+                    let (ci, l) = (i / CHUNK, i % CHUNK);
+                    let fc = &sys.fluid.chunks[ci];
+                    let (lo, hi) = (fc.offsets[l] as usize, fc.offsets[l + 1] as usize);
+                    for ((&j, &x), &k) in
+                        fc.j[lo..hi].iter().zip(&fc.x[lo..hi]).zip(&kf[ci][lo..hi])
+                    {
+                        emit(j as usize, x, k);
+                    }
+                },
+            );
+            ok.then_some(coarse)
+        }
+        _ => None,
     }
 }
 
