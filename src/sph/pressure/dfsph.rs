@@ -321,7 +321,10 @@ impl Dfsph {
             err = self.error(kind, density);
             let grew = self.grow_active(kind, density, tol);
             std::mem::swap(&mut vc, &mut self.u);
-            if grew == 0 || iterations >= params.max_iterations {
+            // The last round applies its correction even when the set grew again: before, a
+            // solve whose set grew in every round left `v` uncorrected for the step (measured:
+            // 3 of 3,269 solves in the series 2 V-funnel at 20 mm).
+            if grew == 0 || iterations >= params.max_iterations || round + 1 == ACTIVE_ROUNDS {
                 v.copy_from_slice(&self.u);
                 break;
             }
