@@ -68,6 +68,53 @@ pub fn greater_than(key: &str, v: Real, min: Real) -> Result<Real, BadValue> {
     )
 }
 
+/// A count `n` >= 1 (threads, shards, CPUs).
+pub fn count(key: &str, n: u64) -> Result<u64, BadValue> {
+    if n >= 1 {
+        return Ok(n);
+    }
+    Err(BadValue {
+        key: key.to_string(),
+        value: n.to_string(),
+        expected: "at least 1".to_string(),
+        option: false,
+    })
+}
+
+/// `v` finite and >= `min`.
+pub fn at_least(key: &str, v: Real, min: Real) -> Result<Real, BadValue> {
+    check(
+        key,
+        v,
+        v.is_finite() && v >= min,
+        &format!("a finite value >= {min}"),
+    )
+}
+
+/// `v` below `limit`; `limit_is` says what the limit is (`tower_height_m = 0.6`).
+pub fn less_than(key: &str, v: Real, limit: Real, limit_is: &str) -> Result<Real, BadValue> {
+    check(key, v, v < limit, &format!("less than {limit_is}"))
+}
+
+/// `v` at most `limit`; `limit_is` says what the limit is.
+pub fn at_most(key: &str, v: Real, limit: Real, limit_is: &str) -> Result<Real, BadValue> {
+    check(key, v, v <= limit, &format!("at most {limit_is}"))
+}
+
+/// `v` in (0, 1].
+pub fn fraction(key: &str, v: Real) -> Result<Real, BadValue> {
+    check(key, v, v > 0.0 && v <= 1.0, "a fraction in (0, 1]")
+}
+
+/// `text` read as a number, finite and > 0 (the value shown as written).
+pub fn positive_text(key: &str, text: &str) -> Result<Real, BadValue> {
+    let v = text.trim().parse::<Real>().unwrap_or(Real::NAN);
+    positive(key, v).map_err(|e| BadValue {
+        value: text.to_string(),
+        ..e
+    })
+}
+
 /// `v` finite and > 0.
 pub fn positive(key: &str, v: Real) -> Result<Real, BadValue> {
     check(key, v, v.is_finite() && v > 0.0, "a finite value > 0")

@@ -9,6 +9,7 @@ pub mod bench;
 pub mod calibrate;
 pub mod case;
 pub mod check;
+pub mod choice;
 pub mod cli;
 pub mod concrete;
 pub mod converge;

@@ -83,6 +83,21 @@ pub enum Method {
     Pso,
 }
 
+impl crate::choice::Choice for Method {
+    fn choices() -> Vec<(Method, &'static str, &'static str)> {
+        vec![
+            (
+                Method::Multilevel,
+                "multilevel",
+                "d_sigma = gamma_f b - gamma_f^2 a on coarse simulations, then space-mapped to \
+                 the fit's spacing (default)",
+            ),
+            (Method::NelderMead, "nelder-mead", ""),
+            (Method::Pso, "pso", ""),
+        ]
+    }
+}
+
 /// One fit, fully resolved.
 #[derive(Clone, Debug)]
 pub struct FitJob {

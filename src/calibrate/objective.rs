@@ -38,6 +38,20 @@ pub enum Fidelity {
     Test,
 }
 
+/// `calib fit --fidelity`: the named resolutions (the test one is not offered).
+impl crate::choice::Choice for Fidelity {
+    fn choices() -> Vec<(Fidelity, &'static str, &'static str)> {
+        vec![
+            (Fidelity::Coarse, "coarse", "dx = 0.015 m (default)"),
+            (
+                Fidelity::Paper,
+                "paper",
+                "dx = 0.01 m, the paper's resolution",
+            ),
+        ]
+    }
+}
+
 impl Fidelity {
     /// Particle spacing, m.
     pub fn dx_m(self) -> Real {

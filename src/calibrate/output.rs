@@ -1,7 +1,7 @@
 //! The files of a fit: `fit.json`, `best.csv` and `fit.svg` (the data, the fitted curve and the
 //! no-restraint curve, as [Li2019] Fig. 9). Every file is written atomically.
 
-use super::{FitCurves, FitReport};
+use super::{FitCurves, FitJob, FitReport};
 use crate::output::write_atomic;
 use std::path::Path;
 
@@ -71,6 +71,15 @@ pub fn plot(report: &FitReport, c: &FitCurves) -> Result<String, String> {
         ("SPH, restraint (fitted a, b)", curve(&c.fitted)),
         ("SPH, no restraint", curve(&c.no_restraint)),
     ))
+}
+
+/// The first line of `calib fit` on `name`: the spacing and where it came from.
+pub fn spacing_line(name: &str, job: &FitJob) -> String {
+    format!(
+        "fit {name}: dx = {} mm from {}",
+        1e3 * job.dx_m,
+        job.dx_source
+    )
 }
 
 /// What `calib fit` prints when done: the answer, the levels of a multilevel fit, the

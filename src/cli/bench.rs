@@ -2,6 +2,7 @@
 //! figures are [`crate::bench`]'s.
 
 use crate::bench::{self, Overrides};
+use crate::scene::schema::ViscosityPreconditionerKind;
 use clap::Args;
 use std::process::ExitCode;
 
@@ -25,8 +26,8 @@ pub struct BenchArgs {
     #[arg(long)]
     pub dx: Option<f64>,
     /// Preconditioner of the viscosity solve (default: the solver's, block-jacobi).
-    #[arg(long, value_enum)]
-    pub viscosity_preconditioner: Option<super::concrete_sim::ViscosityPreconditionerArg>,
+    #[arg(long, value_parser = super::pick::<ViscosityPreconditionerKind>())]
+    pub viscosity_preconditioner: Option<ViscosityPreconditionerKind>,
     /// Print one JSON object per scene as well.
     #[arg(long)]
     pub json: bool,
@@ -39,11 +40,11 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
         h_over_dx: a.h_over_dx,
         end_time_s: a.end_time,
         dx_m: a.dx,
-        viscosity_preconditioner: a.viscosity_preconditioner.map(|p| p.kind()),
+        viscosity_preconditioner: a.viscosity_preconditioner,
     };
     for &k in &a.scenes {
         let (mu, spec) = bench::scene_of(k, overrides).ok_or_else(|| {
-            super::Failure::BadInput(format!(
+            super::bad(format!(
                 "--scenes: unknown scene {k}; expected one of {:?}",
                 bench::SCENES
             ))

@@ -3,10 +3,11 @@
 //! one case at a ladder of particle spacings, its quantities of interest, their observed order
 //! and Richardson estimate (see [`crate::converge`]).
 
-use super::concrete_sim::{case_from_args, ConcreteArgs, OnOff};
-use super::Failure;
+use super::bad;
+use super::concrete_sim::ConcreteArgs;
+use crate::concrete::request::test_name;
 use crate::converge::{self, ConvergeError, ConvergeJob, Event};
-use crate::study::{RestraintMode, Study};
+use crate::study::Study;
 use anyhow::Context;
 use clap::Args;
 use std::path::PathBuf;
@@ -39,10 +40,6 @@ pub struct ConvergeArgs {
     pub quiet: bool,
 }
 
-fn bad(m: impl Into<String>) -> anyhow::Error {
-    Failure::BadInput(m.into()).into()
-}
-
 /// The job the arguments describe, and its output folder (nothing is simulated; bad input is
 /// exit code 2).
 fn job_from_args(a: &ConvergeArgs) -> anyhow::Result<(ConvergeJob, PathBuf)> {
@@ -53,34 +50,19 @@ fn job_from_args(a: &ConvergeArgs) -> anyhow::Result<(ConvergeJob, PathBuf)> {
         .map(converge::parse_times)
         .transpose()
         .map_err(bad)?;
-    let test = a.test.to_str().unwrap_or_default();
-    let mut job = if super::concrete_sim::is_concrete(&a.test) {
-        if a.case.is_some() {
-            return Err(bad("--case applies to a study file"));
+    let request = a.concrete.request();
+    let mut job = match test_name(&a.test) {
+        Some(test) => {
+            if a.case.is_some() {
+                return Err(bad("--case applies to a study file"));
+            }
+            ConvergeJob::of_request(test, &request, ladder[0], a.cache.clone()).map_err(bad)?
         }
-        let mut c = a.concrete.clone();
-        let mode = match (c.restraint, c.delta_n) {
-            (Some(OnOff::Both), _) | (None, true) => RestraintMode::Both,
-            (Some(OnOff::Off), _) => RestraintMode::Off,
-            // the paper's b unless told otherwise
-            (Some(OnOff::On), _) | (None, false) => RestraintMode::On,
-        };
-        if c.restraint.is_none() && !c.delta_n {
-            c.restraint = Some(OnOff::On);
+        None => {
+            request.for_study_file(&a.test).map_err(bad)?;
+            let study = Study::load(&a.test)?;
+            ConvergeJob::of_study(&study, &a.test, a.case, a.cache.clone()).map_err(bad)?
         }
-        let case = case_from_args(test, &c, Some(ladder[0]))?;
-        ConvergeJob::of_case(test, case, mode, a.cache.clone())
-    } else {
-        if a.concrete.given() {
-            return Err(bad(format!(
-                "{}: --mix, --restraint, --columns, ... apply to `calib converge vfunnel` \
-                 and `calib converge lbox`; a study file sets them in [base]",
-                a.test.display()
-            )));
-        }
-        let study = Study::load(&a.test)?;
-        ConvergeJob::of_study(&study, &a.test, a.case, a.cache.clone())
-            .map_err(|e| bad(e.to_string()))?
     };
     job.ladder_m = ladder;
     if times.is_some() {
@@ -90,10 +72,7 @@ fn job_from_args(a: &ConvergeArgs) -> anyhow::Result<(ConvergeJob, PathBuf)> {
         ConvergeError::BadJob(m) => bad(m),
         e => bad(format!("{}: {e}", a.test.display())),
     })?;
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(format!("converge-{}", job.name)));
+    let out = a.out.clone().unwrap_or_else(|| job.default_out());
     Ok((job, out))
 }
 
@@ -124,23 +103,14 @@ pub fn run(a: ConvergeArgs) -> anyhow::Result<ExitCode> {
             }
         }
     };
-    let report = converge::run(&job, &mut on_event).map_err(|e| match e {
-        ConvergeError::BadJob(m) => bad(m),
-        // a case refused before it runs (its scene, its size) is bad input; a divergence is not
-        ConvergeError::Case(c) if !c.is_diverged() => bad(c.to_string()),
-        e => anyhow::Error::new(e),
+    let report = converge::run(&job, &mut on_event).map_err(|e| match e.is_bad_input() {
+        true => bad(e),
+        false => anyhow::Error::new(e),
     })?;
     pb.finish_and_clear();
     converge::output::write(&out, &report).with_context(|| format!("writing {}", out.display()))?;
     if !a.quiet {
-        eprint!("{}", converge::output::text_table(&report));
-        eprintln!(
-            "{} simulations run, {} from the cache, {:.1} s wall -> {}",
-            report.provenance.simulations_run,
-            report.provenance.simulations_cached,
-            report.provenance.wall_s,
-            out.display()
-        );
+        eprint!("{}", converge::output::summary(&report, &out));
     }
     let diverged = report.diverged();
     if !diverged.is_empty() {

@@ -2,31 +2,14 @@
 //! [--bounds a=LO:HI,b=LO:HI] [--out DIR]`: fits the restraint's a and b to a V-funnel curve.
 //! With `--generate`, writes DATA.csv from a simulation instead (the shipped recovery data).
 
-use super::Failure;
+use super::{bad, pick};
 use crate::calibrate::request::{FitRequest, ResolvedFit};
 use crate::calibrate::{self, Fidelity, Method};
 use anyhow::Context;
-use clap::{Args, ValueEnum};
+use clap::Args;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
-
-#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-pub enum FidelityArg {
-    /// dx = 0.015 m (default).
-    Coarse,
-    /// dx = 0.01 m, the paper's resolution.
-    Paper,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-pub enum MethodArg {
-    /// d_sigma = gamma_f b - gamma_f^2 a on coarse simulations, then space-mapped to the fit's
-    /// spacing (default).
-    Multilevel,
-    NelderMead,
-    Pso,
-}
 
 #[derive(Args, Debug)]
 pub struct FitArgs {
@@ -40,14 +23,14 @@ pub struct FitArgs {
     pub mixes: Option<PathBuf>,
     /// Resolution of the simulations (default: the data file's `# dx_m`, else the paper's
     /// 10 mm).
-    #[arg(long, value_enum)]
-    pub fidelity: Option<FidelityArg>,
+    #[arg(long, value_parser = pick::<Fidelity>())]
+    pub fidelity: Option<Fidelity>,
     /// Particle spacing, m (overrides the fidelity's and the data's).
     #[arg(long)]
     pub dx: Option<f64>,
     /// Optimiser.
-    #[arg(long, value_enum, default_value = "multilevel")]
-    pub method: MethodArg,
+    #[arg(long, value_parser = pick::<Method>(), default_value = "multilevel")]
+    pub method: Method,
     /// Multilevel: the coarse level's spacing, m (at or above the fit's spacing: one level).
     #[arg(long, default_value_t = 0.02)]
     pub coarse_dx: f64,
@@ -110,10 +93,6 @@ pub struct FitArgs {
     pub sample: f64,
 }
 
-fn bad(m: impl Into<String>) -> anyhow::Error {
-    Failure::BadInput(m.into()).into()
-}
-
 impl FitArgs {
     /// The library's request of these arguments.
     fn request(&self) -> FitRequest {
@@ -121,16 +100,9 @@ impl FitArgs {
             data: self.data.clone(),
             mix: self.mix.clone(),
             mixes: self.mixes.clone(),
-            fidelity: self.fidelity.map(|f| match f {
-                FidelityArg::Coarse => Fidelity::Coarse,
-                FidelityArg::Paper => Fidelity::Paper,
-            }),
+            fidelity: self.fidelity,
             dx_m: self.dx,
-            method: match self.method {
-                MethodArg::Multilevel => Method::Multilevel,
-                MethodArg::NelderMead => Method::NelderMead,
-                MethodArg::Pso => Method::Pso,
-            },
+            method: self.method,
             coarse_dx_m: self.coarse_dx,
             vertex: self.vertex,
             fit_vertex: self.fit_vertex,
@@ -159,7 +131,7 @@ impl FitArgs {
 pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
     let request = a.request();
     if a.generate {
-        let job = request.generate_job().map_err(|e| bad(e.0))?;
+        let job = request.generate_job().map_err(bad)?;
         let t0 = Instant::now();
         calibrate::data::generate(&job)?;
         if !a.quiet {
@@ -173,17 +145,13 @@ pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
     }
     let ResolvedFit { job, name, out } = request
         .job(&mut |w| eprintln!("warning: {w}"))
-        .map_err(|e| bad(e.0))?;
+        .map_err(bad)?;
     let pb = super::progress(super::Bar::Spinner, 0, a.quiet);
     let lines = !a.quiet && pb.is_hidden();
     let pb2 = pb.clone();
     let t0 = Instant::now();
     if !a.quiet {
-        eprintln!(
-            "fit {name}: dx = {} mm from {}",
-            1e3 * job.dx_m,
-            job.dx_source
-        );
+        eprintln!("{}", calibrate::output::spacing_line(&name, &job));
     }
     let (report, curves) = calibrate::fit(&job, move |p| {
         let msg = p.line();
@@ -193,12 +161,9 @@ pub fn run(a: FitArgs) -> anyhow::Result<ExitCode> {
             pb2.set_message(msg);
         }
     })
-    .map_err(|e| {
-        if e.is_bad_input() {
-            bad(e.to_string())
-        } else {
-            anyhow::Error::new(e)
-        }
+    .map_err(|e| match e.is_bad_input() {
+        true => bad(e),
+        false => anyhow::Error::new(e),
     })?;
     pb.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();

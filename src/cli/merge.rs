@@ -12,11 +12,6 @@ pub struct MergeArgs {
     pub dir: PathBuf,
 }
 
-/// The typed job: the folder to merge.
-pub struct MergeJob {
-    pub dir: PathBuf,
-}
-
 pub fn print_report(dir: &Path, m: &MergeReport) {
     for line in m.lines(dir) {
         eprintln!("{line}");
@@ -24,15 +19,8 @@ pub fn print_report(dir: &Path, m: &MergeReport) {
 }
 
 pub fn run(a: MergeArgs) -> anyhow::Result<ExitCode> {
-    let job = MergeJob { dir: a.dir };
-    let m = sweep::merge(&job.dir)?;
-    print_report(&job.dir, &m);
-    println!(
-        "merge: cases {}, ok {}, failed {}, missing {}",
-        m.cases,
-        m.ok,
-        m.failed,
-        m.missing.len()
-    );
+    let m = sweep::merge(&a.dir)?;
+    print_report(&a.dir, &m);
+    println!("{}", m.counts_line());
     Ok(ExitCode::SUCCESS)
 }

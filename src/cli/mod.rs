@@ -13,6 +13,7 @@ mod runner;
 pub mod sim;
 pub mod sweep;
 
+use crate::choice::Choice;
 use clap::{Parser, Subcommand};
 use std::ffi::OsString;
 use std::process::ExitCode;
@@ -57,6 +58,25 @@ pub enum Failure {
     BadInput(String),
 }
 
+/// Bad input (exit code 2) saying `m`.
+pub(crate) fn bad(m: impl std::fmt::Display) -> anyhow::Error {
+    Failure::BadInput(m.to_string()).into()
+}
+
+/// The clap parser of a library [`Choice`]: its names, each with its line of help.
+pub(crate) fn pick<T: Choice>() -> impl clap::builder::TypedValueParser<Value = T> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    PossibleValuesParser::new(T::choices().into_iter().map(|(_, name, help)| {
+        let v = PossibleValue::new(name);
+        if help.is_empty() {
+            v
+        } else {
+            v.help(help)
+        }
+    }))
+    .map(|name| T::named(&name).expect("the parser takes only the names of the choices"))
+}
+
 /// Runs the CLI with `args` (program name first).
 pub fn run<I, T>(args: I) -> anyhow::Result<ExitCode>
 where
@@ -72,11 +92,7 @@ where
         }
     };
     if let Some(n) = cli.max_particles {
-        if !(n >= 1.0 && n.is_finite()) {
-            eprintln!("error: --max-particles {n}: expected a number of particles >= 1");
-            return Ok(ExitCode::from(2));
-        }
-        crate::scene::build::set_max_particles(n);
+        crate::scene::build::set_max_particles(n).map_err(bad)?;
     }
     match cli.command {
         Command::Sim(a) => sim::run(a),

@@ -2,28 +2,18 @@
 //! (or takes from the caches) the fits of both series and the L-box studies, checks the
 //! paper's claims and writes index.html, report.md and report.json.
 
-use super::Failure;
+use super::{bad, pick};
 use crate::report::pipeline::{self, Profile};
 use crate::report::{self, Report};
 use anyhow::Context;
-use clap::{Args, ValueEnum};
+use clap::Args;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-pub enum ProfileArg {
-    /// Minutes, coarse (dx = 25-30 mm): for the test suite and a first look.
-    Quick,
-    /// Under 60 minutes on 2 cores (dx = 15 mm).
-    Nightly,
-    /// The paper's resolution (dx = 10 mm): hours.
-    Paper,
-}
-
 #[derive(Args, Debug)]
 pub struct ReportArgs {
-    #[arg(long, value_enum, default_value = "quick")]
-    pub profile: ProfileArg,
+    #[arg(long, value_parser = pick::<Profile>(), default_value = "quick")]
+    pub profile: Profile,
     /// Output folder (default results/report).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -46,12 +36,8 @@ pub struct ReportArgs {
     pub quiet: bool,
 }
 
-fn bad(m: impl Into<String>) -> anyhow::Error {
-    Failure::BadInput(m.into()).into()
-}
-
 fn read_report(p: &Path) -> anyhow::Result<Report> {
-    pipeline::read(p).map_err(|e| bad(e.to_string()))
+    pipeline::read(p).map_err(bad)
 }
 
 pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
@@ -59,10 +45,7 @@ pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results/report"));
-    let reference = match &a.compare {
-        Some(p) => Some(read_report(p)?),
-        None => None,
-    };
+    let reference = a.compare.as_deref().map(read_report).transpose()?;
     let current = match &a.current {
         Some(p) => read_report(p)?,
         None => {
@@ -70,16 +53,7 @@ pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
                 .cache
                 .clone()
                 .unwrap_or_else(|| out.join("cache").join("fit"));
-            let r = pipeline::build(
-                &match a.profile {
-                    ProfileArg::Quick => Profile::quick(),
-                    ProfileArg::Nightly => Profile::nightly(),
-                    ProfileArg::Paper => Profile::paper(),
-                },
-                &out,
-                &cache,
-                a.quiet,
-            )?;
+            let r = pipeline::build(&a.profile, &out, &cache, a.quiet)?;
             pipeline::write_all(&r, &out)?;
             eprintln!("{}", pipeline::summary(&r, &out));
             r
@@ -90,22 +64,15 @@ pub fn run(a: ReportArgs) -> anyhow::Result<ExitCode> {
             .with_context(|| format!("writing {}", a.reference.display()))?;
         eprintln!("accepted as the reference: {}", a.reference.display());
     }
-    if let Some(r) = reference {
-        let file = a
-            .compare
-            .as_ref()
-            .map(|p| p.display().to_string())
-            .unwrap_or_default();
-        report::comparable(&current, &r, &file).map_err(bad)?;
-        let regs = report::compare(&current, &r);
-        if !regs.is_empty() {
-            eprintln!("{} regression(s) against {file}:", regs.len());
-            for g in &regs {
-                eprintln!("  {}: {}", g.id, g.what);
-            }
+    if let (Some(r), Some(file)) = (reference, &a.compare) {
+        let (regressions, lines) =
+            report::comparison(&current, &r, &file.display().to_string()).map_err(bad)?;
+        for line in lines {
+            eprintln!("{line}");
+        }
+        if regressions > 0 {
             return Ok(ExitCode::from(1));
         }
-        eprintln!("no regression against the reference");
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -1,5 +1,7 @@
 //! `calib sim SCENE.toml [--dx D] [--out DIR] [--vtk]`
 
+use super::bad;
+use crate::concrete::request::test_name;
 use crate::scene;
 use clap::Args;
 use std::path::PathBuf;
@@ -25,42 +27,17 @@ pub struct SimArgs {
     pub quiet: bool,
 }
 
-/// The typed job the engine runs.
-pub struct SimJob {
-    pub spec: scene::SceneSpec,
-    pub out: PathBuf,
-    pub vtk: bool,
-    pub quiet: bool,
-}
-
-impl SimJob {
-    pub fn from_args(a: SimArgs) -> anyhow::Result<SimJob> {
-        super::concrete_sim::reject_for_scene(&a.concrete)?;
-        let mut spec = scene::load(&a.scene)?;
-        if let Some(dx) = a.dx {
-            spec = spec.with_dx(dx);
-            spec.validate()?;
-        }
-        // Build once up front so that bad input fails before anything is written.
-        spec.build()?;
-        let out = a
-            .out
-            .unwrap_or_else(|| PathBuf::from("results").join(format!("sim-{}", spec.name)));
-        Ok(SimJob {
-            spec,
-            out,
-            vtk: a.vtk,
-            quiet: a.quiet,
-        })
-    }
-}
-
 pub fn run(a: SimArgs) -> anyhow::Result<ExitCode> {
-    if super::concrete_sim::is_concrete(&a.scene) {
-        let test = a.scene.to_str().unwrap_or_default();
-        return super::concrete_sim::run(test, &a.concrete, a.dx, a.out, a.vtk, a.quiet);
+    let request = a.concrete.request();
+    if let Some(test) = test_name(&a.scene) {
+        let job = request.sim_job(test, a.dx, a.out).map_err(bad)?;
+        return super::concrete_sim::run(&job, a.vtk, a.quiet);
     }
-    let job = SimJob::from_args(a)?;
-    super::runner::run_scene(&job.spec, &job.out, job.vtk, job.quiet)?;
+    request.for_scene_file().map_err(bad)?;
+    let spec = scene::load_to_run(&a.scene, a.dx)?;
+    let out = a
+        .out
+        .unwrap_or_else(|| PathBuf::from("results").join(format!("sim-{}", spec.name)));
+    super::runner::run_scene(&spec, &out, a.vtk, a.quiet)?;
     Ok(ExitCode::SUCCESS)
 }

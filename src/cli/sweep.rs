@@ -1,22 +1,13 @@
 //! `calib sweep STUDY.toml [--shard I/N] [--threads N] [--out DIR]`: runs a study's cases.
 
-use super::Failure;
+use super::{bad, pick};
+use crate::check;
 use crate::study::Study;
 use crate::sweep::batch::{self, BatchJob, BatchKind, BatchOptions};
 use crate::sweep::{self, Event, Parallelism, SweepJob};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use std::path::PathBuf;
 use std::process::ExitCode;
-
-#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-pub enum ParallelArg {
-    /// Runs fan out, one thread each (default).
-    Cases,
-    /// Runs fan out; idle threads help the running ones' particle loops.
-    Nested,
-    /// One run at a time, its particle loops parallel.
-    Particles,
-}
 
 #[derive(Args, Debug)]
 pub struct SweepArgs {
@@ -32,15 +23,15 @@ pub struct SweepArgs {
     #[arg(long)]
     pub threads: Option<usize>,
     /// How the runs share the threads.
-    #[arg(long, value_enum, default_value = "cases")]
-    pub parallel: ParallelArg,
+    #[arg(long, value_parser = pick::<Parallelism>(), default_value = "cases")]
+    pub parallel: Parallelism,
     /// No progress bar and no per-case lines.
     #[arg(long, short)]
     pub quiet: bool,
     /// Write batch scripts instead of running: `slurm` (an sbatch job array of shards and a
     /// dependent merge job) or `parallel` (a GNU parallel command line across hosts).
-    #[arg(long, value_enum)]
-    pub emit: Option<EmitArg>,
+    #[arg(long, value_parser = pick::<BatchKind>())]
+    pub emit: Option<BatchKind>,
     /// Shards (array tasks) for --emit (default 4).
     #[arg(long, default_value_t = 4)]
     pub array_size: u32,
@@ -56,48 +47,36 @@ pub struct SweepArgs {
     pub cpus_per_task: u32,
 }
 
-#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-pub enum EmitArg {
-    Slurm,
-    Parallel,
-}
-
-impl SweepJob {
-    pub fn from_args(a: SweepArgs) -> anyhow::Result<SweepJob> {
-        let shard = a
-            .shard
-            .as_deref()
-            .map(sweep::parse_shard)
-            .transpose()
-            .map_err(Failure::BadInput)?;
-        if a.threads == Some(0) {
-            return Err(Failure::BadInput("--threads 0: expected at least 1".into()).into());
-        }
-        let study = Study::load(&a.study)?;
-        let out = a
-            .out
-            .unwrap_or_else(|| PathBuf::from("results").join(&study.name));
-        Ok(SweepJob {
-            study,
-            out,
-            shard,
-            threads: a.threads,
-            parallelism: match a.parallel {
-                ParallelArg::Cases => Parallelism::Cases,
-                ParallelArg::Nested => Parallelism::Nested,
-                ParallelArg::Particles => Parallelism::Particles,
-            },
-            progress: !a.quiet,
-            quiet: a.quiet,
-        })
+/// The job the arguments describe (the options checked before the study is read).
+fn job_from_args(a: SweepArgs) -> anyhow::Result<SweepJob> {
+    let shard = a
+        .shard
+        .as_deref()
+        .map(sweep::parse_shard)
+        .transpose()
+        .map_err(bad)?;
+    if let Some(n) = a.threads {
+        check::count("--threads", n as u64).map_err(|e| bad(e.option()))?;
     }
+    let study = Study::load(&a.study)?;
+    Ok(SweepJob {
+        out: a
+            .out
+            .unwrap_or_else(|| PathBuf::from("results").join(&study.name)),
+        study,
+        shard,
+        threads: a.threads,
+        parallelism: a.parallel,
+        progress: !a.quiet,
+        quiet: a.quiet,
+    })
 }
 
 pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
     if let Some(kind) = a.emit {
         return emit(kind, a);
     }
-    let job = SweepJob::from_args(a)?;
+    let job = job_from_args(a)?;
     let bar = super::progress(super::Bar::Cases, 0, !job.progress);
     let terminal = !bar.is_hidden();
     let quiet = job.quiet;
@@ -141,33 +120,23 @@ pub fn run(a: SweepArgs) -> anyhow::Result<ExitCode> {
 }
 
 /// `--emit slurm|parallel`: writes the batch scripts under OUT/batch/ and prints how to submit.
-fn emit(kind: EmitArg, a: SweepArgs) -> anyhow::Result<ExitCode> {
-    let n = a.array_size;
+fn emit(kind: BatchKind, a: SweepArgs) -> anyhow::Result<ExitCode> {
     let options = BatchOptions {
-        kind: match kind {
-            EmitArg::Slurm => BatchKind::Slurm,
-            EmitArg::Parallel => BatchKind::Parallel,
-        },
-        array_size: n,
+        kind,
+        array_size: a.array_size,
         shard_given: a.shard.is_some(),
         partition: a.partition,
         time: a.time,
         cpus_per_task: a.cpus_per_task,
     };
-    options.check().map_err(Failure::BadInput)?;
+    options.check().map_err(bad)?;
     let study = Study::load(&a.study)?; // validates the study before anything is written
     let job = BatchJob::new(options, study, &a.study, a.out.as_deref())?;
     let written = batch::write(&job)?;
-    let first = written.last().expect("batch::write writes a script");
-    println!("{}", first.display());
-    if job.kind == BatchKind::Slurm {
-        eprintln!(
-            "wrote {}/{{shards.sbatch,merge.sbatch,submit.sh}}: {} cases in {n} array tasks; \
-             submit with {}",
-            job.out.join("batch").display(),
-            job.study.cases.len(),
-            first.display()
-        );
+    let script = written.last().expect("batch::write writes a script");
+    println!("{}", script.display());
+    if let Some(line) = job.summary(script) {
+        eprintln!("{line}");
     }
     Ok(ExitCode::SUCCESS)
 }

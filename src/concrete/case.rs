@@ -22,6 +22,65 @@ pub enum Material {
     Bingham,
 }
 
+impl crate::choice::Choice for Material {
+    fn choices() -> Vec<(Material, &'static str, &'static str)> {
+        vec![
+            (Material::Vgm, "vgm", ""),
+            (Material::Bingham, "bingham", ""),
+        ]
+    }
+}
+
+/// Which runs a case has: the paper's b (restraint on) and nb (off).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum RestraintMode {
+    /// b and nb, and Delta N = N_pass,nb - N_pass,b.
+    #[default]
+    Both,
+    On,
+    Off,
+}
+
+impl RestraintMode {
+    /// The restraint flags of the runs, in run order (b first).
+    pub fn runs(self) -> &'static [bool] {
+        match self {
+            RestraintMode::Both => &[true, false],
+            RestraintMode::On => &[true],
+            RestraintMode::Off => &[false],
+        }
+    }
+
+    /// The paper's name of the runs: b, nb, or both.
+    pub fn tag(self) -> &'static str {
+        match self {
+            RestraintMode::On => "b",
+            RestraintMode::Off => "nb",
+            RestraintMode::Both => "both",
+        }
+    }
+}
+
+impl crate::choice::Choice for RestraintMode {
+    fn choices() -> Vec<(RestraintMode, &'static str, &'static str)> {
+        vec![
+            (
+                RestraintMode::On,
+                "on",
+                "With the restraint (the paper's b)",
+            ),
+            (RestraintMode::Off, "off", "Without it (nb)"),
+            (
+                RestraintMode::Both,
+                "both",
+                "Both runs: on the L-box the same as --delta-n; `calib converge` takes it for \
+                 either test",
+            ),
+        ]
+    }
+}
+
 fn default_h() -> Real {
     1.3
 }

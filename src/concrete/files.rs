@@ -3,6 +3,7 @@
 //! delta_n.csv; each written atomically.
 
 use super::case::{ConcreteCase, DeltaN, Outcome};
+use crate::case::Curves;
 use crate::output::write_atomic;
 use crate::sph::Real;
 use std::io;
@@ -12,17 +13,25 @@ fn csv_bytes(w: csv::Writer<Vec<u8>>) -> io::Result<Vec<u8>> {
     w.into_inner().map_err(|e| io::Error::other(e.to_string()))
 }
 
-/// Writes the test's tables and case.json (the case, its key and the outcome) into `out`.
-pub fn write_outcome(case: &ConcreteCase, o: &Outcome, out: &Path) -> io::Result<()> {
+/// The outcome of `case`'s run (`curves`): its tables and case.json (the case, its key and the
+/// outcome) written into `out`, and for the V-funnel the line that says its outflow time.
+pub fn write_outcome(
+    case: &ConcreteCase,
+    curves: &Curves,
+    out: &Path,
+) -> io::Result<(Outcome, Option<String>)> {
+    let o = case.outcome(curves);
     match o.test.as_str() {
-        "vfunnel" => write_vfunnel(o, out)?,
-        _ => write_lbox(o, out)?,
+        "vfunnel" => write_vfunnel(&o, out)?,
+        _ => write_lbox(&o, out)?,
     }
-    let summary = serde_json::json!({ "case": case, "case_key": case.key(), "outcome": o });
+    let summary = serde_json::json!({ "case": case, "case_key": case.key(), "outcome": &o });
     write_atomic(
         &out.join("case.json"),
         serde_json::to_string_pretty(&summary)?.as_bytes(),
-    )
+    )?;
+    let line = (o.test == "vfunnel").then(|| vfunnel_summary(&o));
+    Ok((o, line))
 }
 
 /// outflow.csv (every output time) and outflow_0.5s.csv (the paper's 0.5 s weighing).
@@ -74,7 +83,7 @@ fn write_lbox(o: &Outcome, out: &Path) -> io::Result<()> {
 }
 
 /// The V-funnel's line: its outflow time, or how much was out when it stopped.
-pub fn vfunnel_summary(o: &Outcome) -> String {
+fn vfunnel_summary(o: &Outcome) -> String {
     match o.outflow_time_s {
         Some(t) => format!("V-funnel outflow time {t:.2} s ({:.2} kg)", o.fill_mass_kg),
         None => format!(

@@ -88,7 +88,8 @@ impl TestSpec {
 
 /// The start of a generated scene: name, resolution, times (a settling phase of `settle_s`
 /// at `settle` = (settle_s, viscosity) before the gate opens at t = 0, see
-/// `rheology::settling`; outputs every 0.1 s) and the material.
+/// `rheology::settling`; outputs every 0.1 s) and the material; with the thickness of the
+/// boundary layers, ceil(2 h/dx) dx, m (gates and doors are as thick).
 pub(super) fn generated_scene(
     name: &str,
     dx: Real,

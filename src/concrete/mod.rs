@@ -13,7 +13,9 @@ pub mod mix;
 pub mod request;
 pub mod vfunnel;
 
-pub use case::{interp, ConcreteCase, ConcreteError, DeltaN, Material, Outcome, TimeCurve};
+pub use case::{
+    interp, ConcreteCase, ConcreteError, DeltaN, Material, Outcome, RestraintMode, TimeCurve,
+};
 pub use geometry::{BarLayout, BarsSpec, GeometryError, LBoxSpec, TestSpec, VFunnelSpec};
 pub use mix::{Mix, MixBook, MixError, NamedMix};
 

@@ -2,12 +2,12 @@
 //! options): plain values that [`CaseRequest::case`] checks and turns into a [`ConcreteCase`].
 //! `calib sim vfunnel|lbox` and `calib converge` fill it from their arguments.
 
-use super::case::{ConcreteCase, Material};
+use super::case::{ConcreteCase, Material, RestraintMode};
 use super::geometry::{LBoxSpec, TestSpec, VFunnelSpec};
 use super::mix::MixBook;
 use crate::scene::schema::{ViscosityOperatorKind, ViscosityPreconditionerKind};
 use crate::sph::Real;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// What the options of a concrete test say; `None` is the default of each.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -16,8 +16,9 @@ pub struct CaseRequest {
     pub mix: Option<String>,
     /// Mixes file (default: the shipped data/mixes.toml).
     pub mixes: Option<PathBuf>,
-    /// Restraint on (b) or off (nb); required unless `delta_n` (which starts with b).
-    pub restraint: Option<bool>,
+    /// Restraint on (b), off (nb) or both (b and nb; a case starts with b); required unless
+    /// `delta_n` (which starts with b).
+    pub restraint: Option<RestraintMode>,
     /// Geometry file (default: the test's preset).
     pub geometry: Option<PathBuf>,
     /// V-funnel preset: jsce (default) or efnarc.
@@ -51,7 +52,96 @@ fn bad(m: impl Into<String>) -> RequestError {
     RequestError(m.into())
 }
 
+/// The test `name` names (`vfunnel` or `lbox`), where it names one rather than a scene file.
+pub fn test_name(name: &Path) -> Option<&'static str> {
+    match name.to_str() {
+        Some("vfunnel") => Some("vfunnel"),
+        Some("lbox") => Some("lbox"),
+        _ => None,
+    }
+}
+
+/// `calib sim vfunnel|lbox`: the case, whether it runs with and without the restraint (and
+/// Delta N), and the output folder.
+#[derive(Clone, Debug)]
+pub struct SimJob {
+    pub case: ConcreteCase,
+    pub both: bool,
+    pub out: PathBuf,
+}
+
 impl CaseRequest {
+    /// Whether any option was given.
+    pub fn given(&self) -> bool {
+        *self != CaseRequest::default()
+    }
+
+    /// Refuses these options for a scene file (`calib sim SCENE.toml`): they describe a test.
+    pub fn for_scene_file(&self) -> Result<(), RequestError> {
+        if self.given() {
+            return Err(bad(
+                "--mix, --restraint, --columns, ... apply to `calib sim vfunnel` and `calib sim \
+                 lbox`, not to a scene file",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Refuses these options for a study file (`calib converge STUDY.toml`): its `[base]`
+    /// sets them.
+    pub fn for_study_file(&self, file: &Path) -> Result<(), RequestError> {
+        if self.given() {
+            return Err(bad(format!(
+                "{}: --mix, --restraint, --columns, ... apply to `calib converge vfunnel` \
+                 and `calib converge lbox`; a study file sets them in [base]",
+                file.display()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Whether both restraint settings run (`delta_n` or restraint both).
+    pub fn both(&self) -> bool {
+        self.delta_n || self.restraint == Some(RestraintMode::Both)
+    }
+
+    /// The runs `calib converge` makes at each spacing: the restraint setting given (delta_n
+    /// alone: both), else the paper's b.
+    pub fn mode(&self) -> RestraintMode {
+        match (self.restraint, self.delta_n) {
+            (Some(mode), _) => mode,
+            (None, true) => RestraintMode::Both,
+            (None, false) => RestraintMode::On,
+        }
+    }
+
+    /// `calib sim`'s job of `test` at `dx_m`, into `out` (default
+    /// results/sim-TEST-MIX[-b|-nb]; with both restraint settings, b/ and nb/ in it).
+    pub fn sim_job(
+        &self,
+        test: &str,
+        dx_m: Option<Real>,
+        out: Option<PathBuf>,
+    ) -> Result<SimJob, RequestError> {
+        let case = self.case(test, dx_m)?;
+        let both = self.both();
+        if both && test == "vfunnel" {
+            return Err(bad(
+                "--restraint both: `calib sim vfunnel` runs one restraint setting (on or off); \
+                 `calib converge vfunnel` takes both",
+            ));
+        }
+        let out = out.unwrap_or_else(|| {
+            let runs = match (both, case.restraint) {
+                (true, _) => "",
+                (false, true) => "-b",
+                (false, false) => "-nb",
+            };
+            PathBuf::from("results").join(format!("sim-{test}-{}{runs}", case.mix.name))
+        });
+        Ok(SimJob { case, both, out })
+    }
+
     /// The case of `test` ("vfunnel" or "lbox") at spacing `dx_m` (default 10 mm), its scene
     /// built once so that bad input fails here (restraint as given; `delta_n` flips it later).
     pub fn case(&self, test: &str, dx_m: Option<Real>) -> Result<ConcreteCase, RequestError> {
@@ -64,7 +154,7 @@ impl CaseRequest {
         let mut spec = self.test_spec(test)?;
         self.apply_options(&mut spec)?;
         let restraint = match self.restraint {
-            Some(on) => on,
+            Some(mode) => mode != RestraintMode::Off,
             None if self.delta_n => true,
             None => return Err(bad("--restraint on|off is required (the paper's b and nb)")),
         };

@@ -3,6 +3,7 @@
 
 use super::{ConvergeError, LADDER_M};
 use crate::check;
+use crate::concrete::request::{CaseRequest, RequestError};
 use crate::concrete::{ConcreteCase, NamedMix, TestSpec};
 use crate::sph::Real;
 use crate::study::{RestraintMode, Study};
@@ -166,6 +167,27 @@ impl ConvergeJob {
 }
 
 impl ConvergeJob {
+    /// The case `request` describes of `test` ("vfunnel" or "lbox") at the spacing `dx_m`,
+    /// restraint on (the paper's b) unless it says otherwise, with [`CaseRequest::mode`]'s runs.
+    pub fn of_request(
+        test: &str,
+        request: &CaseRequest,
+        dx_m: Real,
+        cache_dir: impl Into<PathBuf>,
+    ) -> Result<ConvergeJob, RequestError> {
+        let mut r = request.clone();
+        if r.restraint.is_none() && !r.delta_n {
+            r.restraint = Some(RestraintMode::On);
+        }
+        let case = r.case(test, Some(dx_m))?;
+        Ok(ConvergeJob::of_case(test, case, request.mode(), cache_dir))
+    }
+
+    /// The output folder unless one is given: results/converge-NAME.
+    pub fn default_out(&self) -> PathBuf {
+        PathBuf::from("results").join(format!("converge-{}", self.name))
+    }
+
     /// `case` (of `test`, "vfunnel" or "lbox") with `mode`'s runs, named TEST-MIX-b|nb|both.
     pub fn of_case(
         test: &str,

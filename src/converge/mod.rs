@@ -60,6 +60,18 @@ pub enum ConvergeError {
     Cache(#[from] std::io::Error),
 }
 
+impl ConvergeError {
+    /// Whether the job failed on its input (an option, a case refused before it runs: its
+    /// scene, its size) rather than on the way (a divergence, the cache).
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            ConvergeError::BadJob(_) => true,
+            ConvergeError::Case(c) => !c.is_diverged(),
+            ConvergeError::Cache(_) => false,
+        }
+    }
+}
+
 /// Progress of a ladder.
 #[derive(Clone, Debug)]
 pub enum Event {

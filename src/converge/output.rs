@@ -100,6 +100,18 @@ pub fn markdown_table(r: &ConvergeReport) -> String {
     s
 }
 
+/// The console summary of `r` (its files in `out`): the table and what ran.
+pub fn summary(r: &ConvergeReport, out: &Path) -> String {
+    format!(
+        "{}{} simulations run, {} from the cache, {:.1} s wall -> {}\n",
+        text_table(r),
+        r.provenance.simulations_run,
+        r.provenance.simulations_cached,
+        r.provenance.wall_s,
+        out.display()
+    )
+}
+
 /// The table as aligned plain text (the console summary).
 pub fn text_table(r: &ConvergeReport) -> String {
     let rows = table(r);

@@ -155,6 +155,27 @@ pub fn comparable(
     Ok(())
 }
 
+/// `calib report --compare`'s verdict on `current` against `reference` (read from
+/// `reference_file`): the number of regressions and the lines that name them (or say there are
+/// none); an error where the two cannot be compared ([`comparable`]).
+pub fn comparison(
+    current: &Report,
+    reference: &Report,
+    reference_file: &str,
+) -> Result<(usize, Vec<String>), String> {
+    comparable(current, reference, reference_file)?;
+    let regs = compare(current, reference);
+    if regs.is_empty() {
+        return Ok((0, vec!["no regression against the reference".into()]));
+    }
+    let mut lines = vec![format!(
+        "{} regression(s) against {reference_file}:",
+        regs.len()
+    )];
+    lines.extend(regs.iter().map(|g| format!("  {}: {}", g.id, g.what)));
+    Ok((regs.len(), lines))
+}
+
 /// Checks that passed in `reference` and fail now, checks that disappeared or lost their
 /// value, and measured values that moved by more than the check's drift.
 pub fn compare(current: &Report, reference: &Report) -> Vec<Regression> {

@@ -85,6 +85,28 @@ impl Profile {
     }
 }
 
+impl crate::choice::Choice for Profile {
+    fn choices() -> Vec<(Profile, &'static str, &'static str)> {
+        vec![
+            (
+                Profile::quick(),
+                "quick",
+                "Minutes, coarse (dx = 25-30 mm): for the test suite and a first look",
+            ),
+            (
+                Profile::nightly(),
+                "nightly",
+                "Under 60 minutes on 2 cores (dx = 15 mm)",
+            ),
+            (
+                Profile::paper(),
+                "paper",
+                "The paper's resolution (dx = 10 mm): hours",
+            ),
+        ]
+    }
+}
+
 /// Why a stage of the report (or writing it) failed; each the error of the layer it came from,
 /// shown as that layer shows it.
 #[derive(Debug, thiserror::Error)]

@@ -33,9 +33,12 @@ static MAX_PARTICLES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU6
 
 /// Sets the most fluid particles a scene may ask for in this process (the CLI's
 /// `--max-particles`). A property of the machine the run is on, like the thread count, not of
-/// a case: it is not part of any scene, case or cache key.
-pub fn set_max_particles(n: Real) {
+/// a case: it is not part of any scene, case or cache key. `n` is a count >= 1.
+pub fn set_max_particles(n: Real) -> Result<(), crate::check::BadValue> {
+    crate::check::at_least("--max-particles", n, 1.0)
+        .map_err(|e| e.option().expecting("a number of particles >= 1"))?;
     MAX_PARTICLES.store(n.to_bits(), std::sync::atomic::Ordering::Relaxed);
+    Ok(())
 }
 
 /// The most fluid particles a scene may ask for, and where the figure comes from: the value

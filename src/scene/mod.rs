@@ -62,6 +62,18 @@ pub fn load(path: &Path) -> Result<SceneSpec, SceneError> {
     parse_str(&text, &file)
 }
 
+/// The scene file `path` to run at spacing `dx` (default: the file's), validated and built
+/// once so that bad input fails before anything is written (`calib sim SCENE.toml`).
+pub fn load_to_run(path: &Path, dx: Option<Real>) -> Result<SceneSpec, SceneError> {
+    let mut spec = load(path)?;
+    if let Some(dx) = dx {
+        spec = spec.with_dx(dx);
+        spec.validate()?;
+    }
+    spec.build()?;
+    Ok(spec)
+}
+
 /// Parses and validates scene TOML; `origin` (a file name) starts every error message.
 pub fn parse_str(text: &str, origin: &str) -> Result<SceneSpec, SceneError> {
     let mut spec: SceneSpec = toml::from_str(text).map_err(|e| SceneError::Parse {

@@ -39,6 +39,46 @@ pub enum ViscosityPreconditionerKind {
     TwoLevel,
 }
 
+impl crate::choice::Choice for ViscosityOperatorKind {
+    fn choices() -> Vec<(ViscosityOperatorKind, &'static str, &'static str)> {
+        vec![
+            (
+                ViscosityOperatorKind::Laplacian,
+                "laplacian",
+                "The Weiler 2018 Laplacian (the solver's default)",
+            ),
+            (
+                ViscosityOperatorKind::StressDivergence,
+                "stress-divergence",
+                "The divergence of the rheology's stress (`[solver] viscosity_operator`)",
+            ),
+            (
+                ViscosityOperatorKind::StressDivergenceDeferred,
+                "stress-divergence-deferred",
+                "The rheology's stress divergence by deferred correction on the Laplacian solve",
+            ),
+        ]
+    }
+}
+
+impl crate::choice::Choice for ViscosityPreconditionerKind {
+    fn choices() -> Vec<(ViscosityPreconditionerKind, &'static str, &'static str)> {
+        vec![
+            (
+                ViscosityPreconditionerKind::BlockJacobi,
+                "block-jacobi",
+                "The 3x3 diagonal block of each particle (the solver's default)",
+            ),
+            (
+                ViscosityPreconditionerKind::TwoLevel,
+                "two-level",
+                "Block Jacobi plus an aggregate coarse-grid correction \
+                 (`[solver] viscosity_preconditioner`)",
+            ),
+        ]
+    }
+}
+
 impl ViscosityOperatorKind {
     /// Whether `[solver] viscosity_stabilisation` applies.
     pub fn takes_stabilisation(self) -> bool {

@@ -26,36 +26,7 @@ pub enum StudyError {
     },
 }
 
-/// Which runs a case has: the paper's b (restraint on) and nb (off).
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum RestraintMode {
-    /// b and nb, and Delta N = N_pass,nb - N_pass,b.
-    #[default]
-    Both,
-    On,
-    Off,
-}
-
-impl RestraintMode {
-    /// The restraint flags of the runs, in run order (b first).
-    pub fn runs(self) -> &'static [bool] {
-        match self {
-            RestraintMode::Both => &[true, false],
-            RestraintMode::On => &[true],
-            RestraintMode::Off => &[false],
-        }
-    }
-
-    /// The paper's name of the runs: b, nb, or both.
-    pub fn tag(self) -> &'static str {
-        match self {
-            RestraintMode::On => "b",
-            RestraintMode::Off => "nb",
-            RestraintMode::Both => "both",
-        }
-    }
-}
+pub use crate::concrete::RestraintMode;
 
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "snake_case")]

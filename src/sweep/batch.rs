@@ -3,6 +3,7 @@
 //! across hosts (`parallel.sh`), under `OUT/batch/` (`calib sweep --emit`).
 
 use super::{io, SweepError};
+use crate::check;
 use crate::study::Study;
 use std::path::{Path, PathBuf};
 
@@ -11,6 +12,15 @@ use std::path::{Path, PathBuf};
 pub enum BatchKind {
     Slurm,
     Parallel,
+}
+
+impl crate::choice::Choice for BatchKind {
+    fn choices() -> Vec<(BatchKind, &'static str, &'static str)> {
+        vec![
+            (BatchKind::Slurm, "slurm", ""),
+            (BatchKind::Parallel, "parallel", ""),
+        ]
+    }
 }
 
 /// Everything the scripts say: absolute paths, since a cluster node runs them elsewhere.
@@ -49,15 +59,13 @@ impl BatchOptions {
     /// Checks the counts and the Slurm values (no spaces or quotes); the message names the
     /// option.
     pub fn check(&self) -> Result<(), String> {
-        if self.array_size == 0 {
-            return Err("--array-size 0: expected at least 1".into());
-        }
+        let count =
+            |key: &str, n: u32| check::count(key, n.into()).map_err(|e| e.option().to_string());
+        count("--array-size", self.array_size)?;
         if self.shard_given {
             return Err("--emit writes the shards itself: drop --shard".into());
         }
-        if self.cpus_per_task == 0 {
-            return Err("--cpus-per-task 0: expected at least 1".into());
-        }
+        count("--cpus-per-task", self.cpus_per_task)?;
         for (k, v) in [("--partition", &self.partition), ("--time", &self.time)] {
             if let Some(v) = v {
                 if v.is_empty()
@@ -106,6 +114,21 @@ impl BatchJob {
             partition: options.partition,
             time: options.time,
             cpus_per_task: options.cpus_per_task,
+        })
+    }
+
+    /// What `calib sweep --emit` says once the scripts are written (`script` the one to run):
+    /// for Slurm, the files, the cases and how to submit them.
+    pub fn summary(&self, script: &Path) -> Option<String> {
+        (self.kind == BatchKind::Slurm).then(|| {
+            format!(
+                "wrote {}/{{shards.sbatch,merge.sbatch,submit.sh}}: {} cases in {} array tasks; \
+                 submit with {}",
+                self.out.join("batch").display(),
+                self.study.cases.len(),
+                self.array_size,
+                script.display()
+            )
         })
     }
 }

@@ -42,6 +42,28 @@ pub enum Parallelism {
     Particles,
 }
 
+impl crate::choice::Choice for Parallelism {
+    fn choices() -> Vec<(Parallelism, &'static str, &'static str)> {
+        vec![
+            (
+                Parallelism::Cases,
+                "cases",
+                "Runs fan out, one thread each (default)",
+            ),
+            (
+                Parallelism::Nested,
+                "nested",
+                "Runs fan out; idle threads help the running ones' particle loops",
+            ),
+            (
+                Parallelism::Particles,
+                "particles",
+                "One run at a time, its particle loops parallel",
+            ),
+        ]
+    }
+}
+
 /// A sweep to run: the expanded study and where and how to run it.
 #[derive(Clone, Debug)]
 pub struct SweepJob {

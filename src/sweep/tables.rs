@@ -40,6 +40,17 @@ impl MergeReport {
         }
         out
     }
+
+    /// `calib merge`'s machine-readable last line: the counts.
+    pub fn counts_line(&self) -> String {
+        format!(
+            "merge: cases {}, ok {}, failed {}, missing {}",
+            self.cases,
+            self.ok,
+            self.failed,
+            self.missing.len()
+        )
+    }
 }
 
 /// Assembles the tables of the results folder `dir` from its study.json and case files.
