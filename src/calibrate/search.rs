@@ -2,6 +2,7 @@
 //! behind one objective, with their progress observer and start point.
 
 use super::*;
+use argmin::core::Solver;
 
 pub(super) struct Problem<'o, 'a> {
     obj: &'o Objective<'a>,
@@ -206,7 +207,6 @@ pub(super) fn run_optimiser(
     u0: [Real; 2],
     observer: Observer,
 ) -> Result<([Real; 2], u64, String), FitError> {
-    let err = |e: argmin::core::Error| FitError::Optimiser(format!("{e:#}"));
     match job.method {
         Method::Multilevel => Err(FitError::BadJob(
             "the multilevel method has no argmin optimiser loop".into(),
@@ -227,41 +227,57 @@ pub(super) fn run_optimiser(
             obj.prefetch_unit(&simplex)?;
             let solver = NelderMead::new(simplex.iter().map(|v| v.to_vec()).collect())
                 .with_sd_tolerance(job.cost_tolerance_kg)
-                .map_err(err)?;
-            let res = Executor::new(Problem { obj }, solver)
-                .configure(|s| s.max_iters(job.max_iters))
-                .add_observer(observer, ObserverMode::Always)
-                .run()
-                .map_err(err)?;
-            let st = res.state();
-            let p = st
-                .get_best_param()
-                .cloned()
-                .ok_or_else(|| FitError::Optimiser("no best point".into()))?;
-            Ok((
-                [p[0], p[1]],
-                st.get_iter(),
-                format!("{}", st.get_termination_status()),
-            ))
+                .map_err(optimiser_error)?;
+            execute(
+                obj,
+                solver,
+                |s| s.max_iters(job.max_iters),
+                observer,
+                "point",
+            )
         }
         Method::Pso => {
             let solver = ParticleSwarm::new((vec![0.0, 0.0], vec![1.0, 1.0]), job.particles)
                 .with_rng_generator(rand::rngs::StdRng::seed_from_u64(job.seed));
-            let res = Executor::new(Problem { obj }, solver)
-                .configure(|s| s.max_iters(job.max_iters))
-                .add_observer(observer, ObserverMode::Always)
-                .run()
-                .map_err(err)?;
-            let st = res.state();
-            let p = st
-                .get_best_param()
-                .map(|p| p.position.clone())
-                .ok_or_else(|| FitError::Optimiser("no best particle".into()))?;
-            Ok((
-                [p[0], p[1]],
-                st.get_iter(),
-                format!("{}", st.get_termination_status()),
-            ))
+            execute(
+                obj,
+                solver,
+                |s| s.max_iters(job.max_iters),
+                observer,
+                "particle",
+            )
         }
     }
+}
+
+fn optimiser_error(e: argmin::core::Error) -> FitError {
+    FitError::Optimiser(format!("{e:#}"))
+}
+
+/// Runs the argmin `solver` on the fit's cost, its state set up by `configure` (the iteration
+/// cap), with the progress `observer`: the best point in unit coordinates (`what` names it where
+/// there is none), the iterations and why it stopped.
+fn execute<'o, 'a, S, I>(
+    obj: &'o Objective<'a>,
+    solver: S,
+    configure: impl FnOnce(I) -> I,
+    observer: Observer,
+    what: &str,
+) -> Result<([Real; 2], u64, String), FitError>
+where
+    S: Solver<Problem<'o, 'a>, I>,
+    I: State<Float = Real>,
+    I::Param: UnitPoint,
+{
+    let res = Executor::new(Problem { obj }, solver)
+        .configure(configure)
+        .add_observer(observer, ObserverMode::Always)
+        .run()
+        .map_err(optimiser_error)?;
+    let st = res.state();
+    let p = st
+        .get_best_param()
+        .map(UnitPoint::unit)
+        .ok_or_else(|| FitError::Optimiser(format!("no best {what}")))?;
+    Ok((p, st.get_iter(), format!("{}", st.get_termination_status())))
 }

@@ -52,6 +52,25 @@ pub(super) fn non_negative(key: &str, v: Real) -> Result<(), GeometryError> {
     Ok(())
 }
 
+/// The keys every test has: the settling time before the opening (>= 0), its viscosity and
+/// the simulated time after it (> 0).
+pub(super) fn check_times(settle: (Real, Real), end_time_s: Real) -> Result<(), GeometryError> {
+    non_negative("settle_s", settle.0)?;
+    positive("settle_viscosity_pa_s", settle.1)?;
+    positive("end_time_s", end_time_s)
+}
+
+/// `key = v` below the value `limit` of `limit_key`.
+pub(super) fn less_than(
+    key: &str,
+    v: Real,
+    limit_key: &str,
+    limit: Real,
+) -> Result<(), GeometryError> {
+    crate::check::less_than(key, v, limit, &format!("{limit_key} = {limit}"))?;
+    Ok(())
+}
+
 impl TestSpec {
     /// Parses a geometry file's text; errors carry the toml crate's line and key.
     pub fn parse(text: &str) -> Result<TestSpec, String> {
@@ -97,7 +116,7 @@ pub(super) fn generated_scene(
     settle: (Real, Real),
     end_s: Real,
     material: Material,
-) -> SceneSpec {
+) -> (SceneSpec, Real) {
     let (settle_s, viscosity_pa_s) = settle;
     // 0 - settle, not -settle: no settling starts at +0.0 (a file's `start_time_s = 0`)
     let mut s = SceneSpec::new(name, dx, h_over_dx, (0.0 - settle_s, end_s), 0.1, material);
@@ -107,7 +126,7 @@ pub(super) fn generated_scene(
             viscosity_pa_s,
         });
     }
-    s
+    (s, (2.0 * h_over_dx).ceil() * dx)
 }
 
 /// 100 Pa s: about a tenth of the VGM's pre-failure viscosity at rest near the free surface

@@ -1,7 +1,7 @@
 //! The L-box of [Li2019] with a bar mesh (spec section 6): a filled tower, a gate, a
 //! horizontal trough with rows of vertical bars. [`LBoxSpec::scene`] builds the scene value.
 
-use super::geometry::{generated_scene, gerr, non_negative, positive, GeometryError};
+use super::geometry::{check_times, generated_scene, gerr, less_than, positive, GeometryError};
 use crate::scene::schema::{Axis, ProbeSpec, SolidSpec};
 use crate::scene::{Material, SceneSpec};
 use crate::sph::Real;
@@ -71,28 +71,21 @@ impl LBoxSpec {
         positive("trough_height_m", self.trough_height_m)?;
         positive("trough_length_m", self.trough_length_m)?;
         positive("fill_height_m", self.fill_height_m)?;
-        non_negative("settle_s", self.settle_s)?;
-        positive("settle_viscosity_pa_s", self.settle_viscosity_pa_s)?;
-        positive("end_time_s", self.end_time_s)?;
+        check_times((self.settle_s, self.settle_viscosity_pa_s), self.end_time_s)?;
         positive("stopped_speed_m_s", self.stopped_speed_m_s)?;
-        if self.trough_height_m >= self.tower_height_m {
-            return Err(gerr(
-                "trough_height_m",
-                format!(
-                    "= {}: expected less than tower_height_m = {}",
-                    self.trough_height_m, self.tower_height_m
-                ),
-            ));
-        }
-        if self.fill_height_m > self.tower_height_m {
-            return Err(gerr(
-                "fill_height_m",
-                format!(
-                    "= {}: expected at most tower_height_m = {}",
-                    self.fill_height_m, self.tower_height_m
-                ),
-            ));
-        }
+        let tower = self.tower_height_m;
+        less_than(
+            "trough_height_m",
+            self.trough_height_m,
+            "tower_height_m",
+            tower,
+        )?;
+        crate::check::at_most(
+            "fill_height_m",
+            self.fill_height_m,
+            tower,
+            &format!("tower_height_m = {tower}"),
+        )?;
         self.layout()
     }
 
@@ -248,11 +241,10 @@ impl LBoxSpec {
     ) -> SceneSpec {
         let (w, lt, ht) = (self.width_m, self.tower_length_m, self.tower_height_m);
         let (hr, lr) = (self.trough_height_m, self.trough_length_m);
-        let layers = (2.0 * h_over_dx).ceil();
-        let t = layers * dx;
         let xe = lt + lr;
         let x1 = self.count_line_x(layout);
-        let mut s = generated_scene(
+        // t: the gate's thickness, the bars' reach below the floor and above the trough
+        let (mut s, t) = generated_scene(
             "lbox",
             dx,
             h_over_dx,

@@ -2,7 +2,9 @@
 //! extruded through its depth, shut by a trap door that opens at t = 0; the material leaving
 //! the outlet is weighed. [`VFunnelSpec::scene`] builds the scene value.
 
-use super::geometry::{generated_scene, gerr, non_negative, positive, GeometryError};
+use super::geometry::{
+    check_times, generated_scene, less_than, non_negative, positive, GeometryError,
+};
 use crate::scene::schema::{Axis, SolidSpec, StopSpec};
 use crate::scene::{Material, SceneSpec};
 use crate::sph::Real;
@@ -38,28 +40,20 @@ impl VFunnelSpec {
         positive("taper_height_m", self.taper_height_m)?;
         non_negative("outlet_height_m", self.outlet_height_m)?;
         positive("fill_height_m", self.fill_height_m)?;
-        non_negative("settle_s", self.settle_s)?;
-        positive("settle_viscosity_pa_s", self.settle_viscosity_pa_s)?;
-        positive("end_time_s", self.end_time_s)?;
-        if self.outlet_width_m >= self.top_width_m {
-            return Err(gerr(
-                "outlet_width_m",
-                format!(
-                    "= {}: expected less than top_width_m = {}",
-                    self.outlet_width_m, self.top_width_m
-                ),
-            ));
-        }
+        check_times((self.settle_s, self.settle_viscosity_pa_s), self.end_time_s)?;
+        less_than(
+            "outlet_width_m",
+            self.outlet_width_m,
+            "top_width_m",
+            self.top_width_m,
+        )?;
         let rim = self.outlet_height_m + self.taper_height_m;
-        if self.fill_height_m > rim + 1e-12 {
-            return Err(gerr(
-                "fill_height_m",
-                format!(
-                    "= {}: expected at most the rim, outlet_height_m + taper_height_m = {rim}",
-                    self.fill_height_m
-                ),
-            ));
-        }
+        crate::check::at_most(
+            "fill_height_m",
+            self.fill_height_m,
+            rim + 1e-12,
+            &format!("the rim, outlet_height_m + taper_height_m = {rim}"),
+        )?;
         Ok(())
     }
 
@@ -89,10 +83,9 @@ impl VFunnelSpec {
         let (wo, wt, d) = (self.outlet_width_m, self.top_width_m, self.depth_m);
         let (ho, ht) = (self.outlet_height_m, self.taper_height_m);
         let rim = ho + ht;
-        let layers = (2.0 * h_over_dx).ceil();
-        let t = layers * dx; // door thickness
         let (a, b, c, e) = (-0.5 * wo, 0.5 * wo, 0.5 * wt, -0.5 * wt);
-        let mut s = generated_scene(
+        // t: the door's thickness
+        let (mut s, t) = generated_scene(
             "vfunnel",
             dx,
             h_over_dx,

@@ -173,11 +173,9 @@ pub struct QoiResult {
 /// Provenance of a ladder.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Provenance {
-    pub calib_version: String,
-    pub git_commit: String,
-    pub date_utc: String,
-    pub machine: String,
-    pub threads: usize,
+    /// Version, commit, date, machine, threads.
+    #[serde(flatten)]
+    pub made: crate::output::Stamp,
     /// Wall time of the whole ladder in this invocation, s.
     pub wall_s: f64,
     pub simulations_run: u64,
@@ -355,7 +353,6 @@ fn report(
         })
         .collect();
     let qois = quantities(job.case.test.kind(), job.restraint, &rungs, &times);
-    let (v, c) = crate::output::version();
     let mut finest = job.case.with_restraint(job.restraint.runs()[0]);
     finest.dx_m = *spacings.last().expect("validated: two spacings or more");
     ConvergeReport {
@@ -369,11 +366,7 @@ fn report(
         qois,
         rules: rules(),
         provenance: Provenance {
-            calib_version: v.into(),
-            git_commit: c.into(),
-            date_utc: crate::output::utc_now(),
-            machine: crate::output::machine(),
-            threads: rayon::current_num_threads(),
+            made: crate::output::Stamp::now(),
             wall_s: t0.elapsed().as_secs_f64(),
             simulations_run: cache.misses(),
             simulations_cached: cache.hits(),

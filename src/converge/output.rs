@@ -158,11 +158,11 @@ pub fn markdown(r: &ConvergeReport) -> String {
             .map(|&d| mm(d))
             .collect::<Vec<_>>()
             .join(" / "),
-        p.calib_version,
-        p.git_commit,
-        p.date_utc,
-        p.machine,
-        p.threads,
+        p.made.calib_version,
+        p.made.git_commit,
+        p.made.date_utc,
+        p.made.machine,
+        p.made.threads,
         p.wall_s,
         p.simulations_run,
         p.simulations_cached

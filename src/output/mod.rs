@@ -108,6 +108,31 @@ pub fn utc_now() -> String {
     )
 }
 
+/// Where and when a result was made: calib's version and commit, the date, the machine and
+/// the threads (the first keys of converge.json's and report.json's provenance).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct Stamp {
+    pub calib_version: String,
+    pub git_commit: String,
+    pub date_utc: String,
+    pub machine: String,
+    pub threads: usize,
+}
+
+impl Stamp {
+    /// This build, now, on this machine with rayon's threads.
+    pub fn now() -> Stamp {
+        let (v, c) = version();
+        Stamp {
+            calib_version: v.into(),
+            git_commit: c.into(),
+            date_utc: utc_now(),
+            machine: machine(),
+            threads: rayon::current_num_threads(),
+        }
+    }
+}
+
 /// CPU model and core count, from /proc/cpuinfo where there is one.
 pub fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")

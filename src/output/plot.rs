@@ -151,18 +151,21 @@ fn draw_lines<'b>(
 
 /// A heat map of `values[i][j]` over `x[i]` (columns) and `y[j]` (rows), cells labelled with
 /// their value; missing cells grey.
-pub fn heat_map(
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    x: &[f64],
-    y: &[f64],
-    values: &[Vec<Option<f64>>],
-) -> String {
+pub struct Heat<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub y_label: &'a str,
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub values: &'a [Vec<Option<f64>>],
+}
+
+/// The heat map as an SVG string (640 x 440).
+pub fn heat_map(h: &Heat<'_>) -> String {
     let mut buf = String::new();
     {
         let root = SVGBackend::with_string(&mut buf, (640, 440)).into_drawing_area();
-        let _ = draw_heat(&root, title, x_label, y_label, x, y, values);
+        let _ = draw_heat(&root, h);
         let _ = root.present();
     }
     buf
@@ -170,13 +173,16 @@ pub fn heat_map(
 
 fn draw_heat<'b>(
     root: &'b DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    x: &[f64],
-    y: &[f64],
-    values: &[Vec<Option<f64>>],
+    h: &Heat<'_>,
 ) -> Result<(), Box<dyn std::error::Error + 'b>> {
+    let Heat {
+        title,
+        x_label,
+        y_label,
+        x,
+        y,
+        values,
+    } = *h;
     root.fill(&WHITE)?;
     let (nx, ny) = (x.len().max(1), y.len().max(1));
     let mut chart = ChartBuilder::on(root)
@@ -268,14 +274,14 @@ mod tests {
         for t in ["Outflow", "time [s]", "mass [kg]", "data", ">\nb\n<"] {
             assert!(s.contains(t), "{t} missing");
         }
-        let h = heat_map(
-            "max dN",
-            "theta_f [rad]",
-            "phi [rad]",
-            &[0.2, 0.3],
-            &[0.1, 0.2],
-            &[vec![Some(1.0), Some(2.0)], vec![None, Some(4.0)]],
-        );
+        let h = heat_map(&Heat {
+            title: "max dN",
+            x_label: "theta_f [rad]",
+            y_label: "phi [rad]",
+            x: &[0.2, 0.3],
+            y: &[0.1, 0.2],
+            values: &[vec![Some(1.0), Some(2.0)], vec![None, Some(4.0)]],
+        });
         assert!(h.contains("failed") && h.contains("theta_f [rad]") && h.contains("0.300"));
     }
 }

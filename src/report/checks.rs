@@ -26,8 +26,13 @@ fn check(
     }
 }
 
-/// RMS of (curve - data) at the data's times, as a fraction of `scale`.
-fn rms_rel(curve: &TimeCurve, data: &TimeCurve, scale: f64) -> Option<f64> {
+/// The mean of `f(curve - data)` at the data's times (None without points or a scale > 0).
+fn mean_at_data(
+    curve: &TimeCurve,
+    data: &TimeCurve,
+    scale: f64,
+    f: impl Fn(f64) -> f64,
+) -> Option<f64> {
     if data.time_s.is_empty() || curve.time_s.is_empty() || !(scale > 0.0) {
         return None;
     }
@@ -35,23 +40,19 @@ fn rms_rel(curve: &TimeCurve, data: &TimeCurve, scale: f64) -> Option<f64> {
         .time_s
         .iter()
         .zip(&data.value)
-        .map(|(&t, &m)| (curve.at(t) - m).powi(2))
+        .map(|(&t, &m)| f(curve.at(t) - m))
         .sum();
-    Some((s / data.time_s.len() as f64).sqrt() / scale)
+    Some(s / data.time_s.len() as f64)
+}
+
+/// RMS of (curve - data) at the data's times, as a fraction of `scale`.
+fn rms_rel(curve: &TimeCurve, data: &TimeCurve, scale: f64) -> Option<f64> {
+    mean_at_data(curve, data, scale, |d| d.powi(2)).map(|m| m.sqrt() / scale)
 }
 
 /// Mean of (curve - data) at the data's times over `scale` (> 0: the curve runs ahead).
 fn mean_rel(curve: &TimeCurve, data: &TimeCurve, scale: f64) -> Option<f64> {
-    if data.time_s.is_empty() || curve.time_s.is_empty() || !(scale > 0.0) {
-        return None;
-    }
-    let s: f64 = data
-        .time_s
-        .iter()
-        .zip(&data.value)
-        .map(|(&t, &m)| curve.at(t) - m)
-        .sum();
-    Some(s / data.time_s.len() as f64 / scale)
+    mean_at_data(curve, data, scale, |d| d).map(|m| m / scale)
 }
 
 fn max_of(c: &TimeCurve) -> Option<(f64, f64)> {

@@ -1,7 +1,7 @@
 //! index.html: one self-contained file (inline SVG and CSS, no scripts, no network).
 
 use super::{fmt_opt, HeatMap, Report, ReportInputs};
-use crate::output::plot::{heat_map, line_chart, mass_time, Line};
+use crate::output::plot::{heat_map, line_chart, mass_time, Heat, Line};
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -44,11 +44,11 @@ fn header(r: &Report) -> String {
          paper.</p>\n",
         esc(&p.profile),
         inp.dx_m,
-        esc(&p.calib_version),
-        esc(&p.git_commit),
-        esc(&p.date_utc),
-        esc(&p.machine),
-        p.threads,
+        esc(&p.made.calib_version),
+        esc(&p.made.git_commit),
+        esc(&p.made.date_utc),
+        esc(&p.made.machine),
+        p.made.threads,
         p.total_wall_s,
         r.checks.len()
     )
@@ -174,14 +174,14 @@ fn heat_map_figure(h: &HeatMap) -> String {
     format!(
         "<h2>Max Delta N over theta_f and phi ({})</h2>\n<figure>{}</figure>\n",
         esc(&h.mix),
-        heat_map(
-            "max Delta N [particles]",
-            "theta_f [rad]",
-            "phi [rad]",
-            &h.theta_f_rad,
-            &h.phi_rad,
-            &h.max_delta_n
-        )
+        heat_map(&Heat {
+            title: "max Delta N [particles]",
+            x_label: "theta_f [rad]",
+            y_label: "phi [rad]",
+            x: &h.theta_f_rad,
+            y: &h.phi_rad,
+            values: &h.max_delta_n,
+        })
     )
 }
 

@@ -115,11 +115,9 @@ pub struct Check {
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Provenance {
-    pub calib_version: String,
-    pub git_commit: String,
-    pub date_utc: String,
-    pub machine: String,
-    pub threads: usize,
+    /// Version, commit, date, machine, threads.
+    #[serde(flatten)]
+    pub made: crate::output::Stamp,
     pub profile: String,
     pub total_wall_s: f64,
 }
@@ -226,7 +224,13 @@ pub fn markdown(r: &Report) -> String {
     let mut s = format!(
         "# calib reproduction report ({} profile)\n\ncalib {} (commit {}), {}, {} on {} threads, \
          {:.0} s in all.\n\n",
-        p.profile, p.calib_version, p.git_commit, p.date_utc, p.machine, p.threads, p.total_wall_s
+        p.profile,
+        p.made.calib_version,
+        p.made.git_commit,
+        p.made.date_utc,
+        p.made.machine,
+        p.made.threads,
+        p.total_wall_s
     );
     let passed = r.checks.iter().filter(|c| c.pass).count();
     s += &format!(
@@ -355,11 +359,13 @@ mod tests {
     #[test]
     fn comparison_flags_regressions_only() {
         let prov = Provenance {
-            calib_version: "0".into(),
-            git_commit: "x".into(),
-            date_utc: "d".into(),
-            machine: "m".into(),
-            threads: 2,
+            made: crate::output::Stamp {
+                calib_version: "0".into(),
+                git_commit: "x".into(),
+                date_utc: "d".into(),
+                machine: "m".into(),
+                threads: 2,
+            },
             profile: "test".into(),
             total_wall_s: 1.0,
         };

@@ -252,14 +252,9 @@ pub fn build(p: &Profile, out: &Path, cache: &Path, quiet: bool) -> Result<Repor
         stages,
         convergence,
     };
-    let (v, c) = output::version();
     Ok(Report {
         provenance: Provenance {
-            calib_version: v.into(),
-            git_commit: c.into(),
-            date_utc: output::utc_now(),
-            machine: output::machine(),
-            threads: rayon::current_num_threads(),
+            made: output::Stamp::now(),
             profile: p.name.into(),
             total_wall_s: t0.elapsed().as_secs_f64(),
         },

@@ -77,19 +77,8 @@ mod tests {
 
     #[test]
     fn newtonian_before_the_opening_and_the_inner_law_after_with_fresh_history() {
-        // Table 2, series 2, without the restraint.
         let vgm = crate::rheology::Vgm {
-            params: crate::rheology::VgmParams {
-                failure_shear_rate_per_s: 0.51,
-                viscosity_pa_s: 600.0,
-                water_suction_pa: 216.0,
-                friction_angle_rad: 0.20,
-                contact_angle_rad: 0.27,
-                time_dependence: 0.3,
-                sticky_failure: true,
-                regularisation_rate_per_s: None,
-                restraint: None,
-            },
+            params: crate::rheology::VgmParams::series2(),
         };
         let inner: Arc<dyn Rheology> = Arc::new(vgm);
         let s = Settling {

@@ -299,13 +299,10 @@ impl Rheology for Vgm {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::sph::Sym3;
-
-    /// Table 2, series 2.
-    fn series2() -> VgmParams {
+impl VgmParams {
+    /// Table 2 of [Li2019], series 2, without the restraint: the rheology tests' material.
+    #[cfg(test)]
+    pub(crate) fn series2() -> VgmParams {
         VgmParams {
             failure_shear_rate_per_s: 0.51,
             viscosity_pa_s: 600.0,
@@ -317,6 +314,16 @@ mod tests {
             regularisation_rate_per_s: None,
             restraint: None,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sph::Sym3;
+
+    fn series2() -> VgmParams {
+        VgmParams::series2()
     }
 
     fn input(gd: Real, p: Real, d: Real, v: Real, dt: Real) -> RheologyInput {
