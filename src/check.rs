@@ -36,6 +36,11 @@ impl BadValue {
         }
     }
 
+    /// What follows the key where a message names the key first (`dx_m: = -1: expected ...`).
+    pub fn detail(&self) -> String {
+        format!("= {}: expected {}", self.value, self.expected)
+    }
+
     /// The same in other words for what was expected (e.g. `a finite spacing > 0 (m)`).
     pub fn expecting(self, expected: &str) -> BadValue {
         BadValue {

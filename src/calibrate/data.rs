@@ -7,7 +7,8 @@
 
 use super::cache::{Run, SimCache};
 use super::FitError;
-use crate::concrete::{ConcreteCase, NamedMix, Outcome, TestSpec};
+use crate::check;
+use crate::concrete::{ConcreteCase, NamedMix, Outcome, TestSpec, TimeCurve};
 use crate::sph::Real;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -33,10 +34,9 @@ pub struct DataError {
 #[derive(Clone, Debug)]
 pub struct Series {
     pub path: PathBuf,
-    /// Time since the gate opened, s (strictly increasing).
-    pub time_s: Vec<Real>,
-    /// Mass out of the funnel, kg (finite, >= 0).
-    pub mass_kg: Vec<Real>,
+    /// Mass out of the funnel, kg (finite, >= 0), at each time since the gate opened, s
+    /// (strictly increasing).
+    pub mass: TimeCurve,
     /// The file's line (1-based) of each point.
     pub line: Vec<usize>,
     /// `# key: value` comment lines, keys lower-cased.
@@ -56,42 +56,34 @@ impl Series {
     }
 
     /// The fill mass the file says it assumes (`# fill_mass_kg: M`, written by
-    /// `calib fit --generate`), if any; an unreadable value is an error naming the key.
+    /// `calib fit --generate`), if any; an unreadable value is an error naming the line.
     pub fn fill_mass_kg(&self) -> Result<Option<Real>, DataError> {
-        let Some(v) = self.header.get("fill_mass_kg") else {
-            return Ok(None);
-        };
-        match v.parse::<Real>() {
-            Ok(m) if m.is_finite() && m > 0.0 => Ok(Some(m)),
-            _ => Err(DataError {
-                file: self.path.clone(),
-                line: 0,
-                message: format!("# fill_mass_kg: {v}: expected a mass > 0 in kg"),
-            }),
-        }
+        self.positive_header("fill_mass_kg", "a finite mass > 0 (kg)")
     }
 
     /// The particle spacing the file says it was made at (`# dx_m: DX`, written by
     /// `calib fit --generate`), if any; an unreadable value is an error naming the line.
     pub fn dx_m(&self) -> Result<Option<Real>, DataError> {
-        let Some(v) = self.header.get("dx_m") else {
+        self.positive_header("dx_m", "a finite spacing > 0 (m)")
+    }
+
+    /// The header value of `key` as a number > 0, if there is one (`expected` says what it
+    /// is in the error, which names the line).
+    fn positive_header(&self, key: &str, expected: &str) -> Result<Option<Real>, DataError> {
+        let Some(v) = self.header.get(key) else {
             return Ok(None);
         };
-        match v.parse::<Real>() {
-            Ok(d) if d.is_finite() && d > 0.0 => Ok(Some(d)),
-            _ => Err(DataError {
-                file: self.path.clone(),
-                line: self.header_line.get("dx_m").copied().unwrap_or(0),
-                message: format!("# dx_m: {v}: expected a particle spacing > 0 in m"),
-            }),
-        }
+        let line = self.header_line.get(key).copied().unwrap_or(0);
+        check::positive_text(&format!("# {key}"), v)
+            .map(Some)
+            .map_err(|e| self.err(line, e.expecting(expected).to_string()))
     }
 
     /// Checks the curve against the fill mass of the funnel it is fitted with: a mass more
     /// than [`FILL_EXCESS_FRACTION`] above it is an error naming the line.
     pub fn check_fill(&self, fill_kg: Real) -> Result<(), DataError> {
         let limit = (1.0 + FILL_EXCESS_FRACTION) * fill_kg;
-        if let Some(k) = self.mass_kg.iter().position(|&m| m > limit) {
+        if let Some(k) = self.mass.value.iter().position(|&m| m > limit) {
             return Err(DataError {
                 file: self.path.clone(),
                 line: self.line[k],
@@ -99,7 +91,7 @@ impl Series {
                     "mass {} kg: more than the funnel holds (its fill is {fill_kg:.3} kg; at most \
                      {:.0} % over it is accepted as scale error): expected the outflow mass in kg \
                      of a V-funnel filled as the geometry says",
-                    self.mass_kg[k],
+                    self.mass.value[k],
                     100.0 * FILL_EXCESS_FRACTION
                 ),
             });
@@ -128,8 +120,7 @@ impl Series {
     pub fn parse(text: &str, path: &Path) -> Result<Series, DataError> {
         let mut s = Series {
             path: path.to_path_buf(),
-            time_s: vec![],
-            mass_kg: vec![],
+            mass: TimeCurve::default(),
             line: vec![],
             header: BTreeMap::new(),
             header_line: BTreeMap::new(),
@@ -153,16 +144,16 @@ impl Series {
             };
             s.check_point(t, m, n, max_mass)?;
             max_mass = max_mass.max(m);
-            s.time_s.push(t);
-            s.mass_kg.push(m);
+            s.mass.time_s.push(t);
+            s.mass.value.push(m);
             s.line.push(n);
         }
-        if s.time_s.len() < 3 {
+        if s.mass.time_s.len() < 3 {
             return Err(s.err(
                 0,
                 format!(
                     "{} data points: expected at least 3 lines of time_s,mass_kg",
-                    s.time_s.len()
+                    s.mass.time_s.len()
                 ),
             ));
         }
@@ -208,7 +199,7 @@ impl Series {
         let parsed = (fields[0].parse::<Real>(), fields[1].parse::<Real>());
         let (t, m) = match parsed {
             (Ok(t), Ok(m)) => (t, m),
-            _ if !*seen_row && self.time_s.is_empty() && is_header(&fields) => {
+            _ if !*seen_row && self.mass.time_s.is_empty() && is_header(&fields) => {
                 *seen_row = true;
                 return Ok(None);
             }
@@ -229,13 +220,10 @@ impl Series {
     /// The point (`t`, `m`) of line `n` against the series so far (largest mass `max_mass`):
     /// finite, times strictly increasing, the mass falling by scale noise at most (a warning).
     fn check_point(&mut self, t: Real, m: Real, n: usize, max_mass: Real) -> Result<(), DataError> {
-        if !t.is_finite() {
-            return Err(self.err(n, format!("time {t}: expected a finite number of seconds")));
-        }
-        if !(m.is_finite() && m >= 0.0) {
-            return Err(self.err(n, format!("mass {m}: expected a finite value >= 0 kg")));
-        }
-        if let Some(&prev) = self.time_s.last() {
+        let bad = |e: check::BadValue, unit: &str| self.err(n, e.unit(unit).to_string());
+        check::finite("time_s", t).map_err(|e| bad(e, "s"))?;
+        check::non_negative("mass_kg", m).map_err(|e| bad(e, "kg"))?;
+        if let Some(&prev) = self.mass.time_s.last() {
             if !(t > prev) {
                 return Err(self.err(
                     n,
@@ -243,7 +231,7 @@ impl Series {
                 ));
             }
         }
-        if let Some(&prev) = self.mass_kg.last() {
+        if let Some(&prev) = self.mass.value.last() {
             if m < prev {
                 let drop = prev - m;
                 if drop > NOISE_FRACTION * max_mass {
@@ -287,9 +275,9 @@ mod tests {
         let s = parse("# mix: series2\n# source: Fig. 6\ntime_s,mass_kg\n0,0\n0.5,1.0\n1,2.5\n")
             .unwrap();
         assert_eq!(s.mix(), Some("series2"));
-        assert_eq!(s.time_s, vec![0.0, 0.5, 1.0]);
+        assert_eq!(s.mass.time_s, vec![0.0, 0.5, 1.0]);
         let w = parse("0.01, 0.1\n0.52,1.2\n1.1,2.0\n").unwrap();
-        assert_eq!(w.mass_kg, vec![0.1, 1.2, 2.0]);
+        assert_eq!(w.mass.value, vec![0.1, 1.2, 2.0]);
     }
 
     #[test]

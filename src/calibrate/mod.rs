@@ -25,7 +25,7 @@ pub use multilevel::{MultilevelReport, MultilevelSpec};
 pub use objective::{Bounds, Fidelity, Objective};
 pub use uncertainty::{Identifiability, Uncertainty};
 
-use crate::concrete::{ConcreteCase, ConcreteError, NamedMix, Outcome, TestSpec};
+use crate::concrete::{ConcreteCase, ConcreteError, NamedMix, Outcome, TestSpec, TimeCurve};
 use crate::sph::Real;
 use argmin::core::observers::{Observe, ObserverMode};
 use argmin::core::{CostFunction, Executor, State, KV};
@@ -180,7 +180,7 @@ impl FitJob {
     pub fn base_case(&self) -> ConcreteCase {
         let mut test = TestSpec::preset("jsce").expect("shipped preset");
         let end = self.end_time_s.unwrap_or_else(|| {
-            let last = self.data.time_s.last().copied().unwrap_or(0.0);
+            let last = self.data.mass.time_s.last().copied().unwrap_or(0.0);
             // a tenth of a second over, on the 0.1 s output grid
             ((last + 0.2) * 10.0).ceil() / 10.0
         });
@@ -268,14 +268,13 @@ pub struct FitReport {
     pub provenance: Provenance,
 }
 
-/// The curves of a fit at the data's times (best.csv, fit.svg).
+/// The curves of a fit (best.csv, fit.svg): the data and the outflow masses, kg, of the fitted
+/// and no-restraint runs at the data's times; and those runs' outcomes (0.1 s grid).
 #[derive(Clone, Debug)]
 pub struct FitCurves {
-    pub time_s: Vec<Real>,
-    pub data_kg: Vec<Real>,
-    pub fitted_kg: Vec<Real>,
-    pub no_restraint_kg: Vec<Real>,
-    /// The full fitted and no-restraint outcomes (0.1 s grid).
+    pub data: TimeCurve,
+    pub fitted_at_data: TimeCurve,
+    pub no_restraint_at_data: TimeCurve,
     pub fitted: Outcome,
     pub no_restraint: Outcome,
 }
@@ -332,18 +331,19 @@ fn fitted_curves(
             )))
         }
     };
-    let at = |o: &Outcome| -> Vec<Real> {
-        job.data
+    let data = job.data.mass.clone();
+    let at_data = |o: &Outcome| TimeCurve {
+        time_s: data.time_s.clone(),
+        value: data
             .time_s
             .iter()
             .map(|&t| o.at(&o.outflow_mass_kg, t))
-            .collect()
+            .collect(),
     };
     let curves = FitCurves {
-        time_s: job.data.time_s.clone(),
-        data_kg: job.data.mass_kg.clone(),
-        fitted_kg: at(&fitted),
-        no_restraint_kg: at(&nb),
+        fitted_at_data: at_data(&fitted),
+        no_restraint_at_data: at_data(&nb),
+        data,
         fitted,
         no_restraint: nb,
     };

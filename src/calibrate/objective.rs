@@ -166,7 +166,13 @@ impl<'a> Objective<'a> {
         bounds: Bounds,
         cache: &'a SimCache,
     ) -> Objective<'a> {
-        let max_mass = data.mass_kg.iter().copied().fold(0.0, Real::max).max(1e-6);
+        let max_mass = data
+            .mass
+            .value
+            .iter()
+            .copied()
+            .fold(0.0, Real::max)
+            .max(1e-6);
         Objective {
             data,
             base,
@@ -223,9 +229,10 @@ impl<'a> Objective<'a> {
     /// Residuals simulated - measured at the data's times, kg (None: diverged).
     pub fn residuals(&self, o: &Outcome) -> Vec<Real> {
         self.data
+            .mass
             .time_s
             .iter()
-            .zip(&self.data.mass_kg)
+            .zip(&self.data.mass.value)
             .map(|(&t, &m)| interp(&o.time_s, &o.outflow_mass_kg, t) - m)
             .collect()
     }

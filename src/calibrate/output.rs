@@ -16,12 +16,17 @@ pub fn write(dir: &Path, report: &FitReport, curves: &FitCurves) -> std::io::Res
         "fitted_mass_kg",
         "no_restraint_mass_kg",
     ])?;
-    for k in 0..curves.time_s.len() {
+    let (data, b, nb) = (
+        &curves.data,
+        &curves.fitted_at_data,
+        &curves.no_restraint_at_data,
+    );
+    for k in 0..data.time_s.len() {
         w.write_record([
-            curves.time_s[k].to_string(),
-            curves.data_kg[k].to_string(),
-            curves.fitted_kg[k].to_string(),
-            curves.no_restraint_kg[k].to_string(),
+            data.time_s[k].to_string(),
+            data.value[k].to_string(),
+            b.value[k].to_string(),
+            nb.value[k].to_string(),
         ])?;
     }
     let bytes = w
@@ -52,22 +57,10 @@ pub fn plot(report: &FitReport, c: &FitCurves) -> Result<String, String> {
                 .join(" vs ")
         ));
     }
-    let curve = |o: &crate::concrete::Outcome| -> Vec<(f64, f64)> {
-        o.time_s
-            .iter()
-            .copied()
-            .zip(o.outflow_mass_kg.iter().copied())
-            .collect()
-    };
-    let data: Vec<(f64, f64)> = c
-        .time_s
-        .iter()
-        .copied()
-        .zip(c.data_kg.iter().copied())
-        .collect();
+    let curve = |o: &crate::concrete::Outcome| o.curve(&o.outflow_mass_kg).points();
     Ok(crate::output::plot::mass_time(
         &title,
-        &data,
+        &c.data.points(),
         ("SPH, restraint (fitted a, b)", curve(&c.fitted)),
         ("SPH, no restraint", curve(&c.no_restraint)),
     ))

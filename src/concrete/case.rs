@@ -162,6 +162,14 @@ impl Outcome {
     pub fn at(&self, values: &[Real], t: Real) -> Real {
         interp(&self.time_s, values, t)
     }
+
+    /// One of the outcome's columns (`outflow_mass_kg`, `n_pass`, ...) as a time curve.
+    pub fn curve(&self, values: &[Real]) -> TimeCurve {
+        TimeCurve {
+            time_s: self.time_s.clone(),
+            value: values.to_vec(),
+        }
+    }
 }
 
 /// A quantity sampled in time: `value[k]` at `time_s[k]` (s), times increasing. The one type of

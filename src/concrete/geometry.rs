@@ -38,7 +38,7 @@ pub(super) fn gerr(key: &str, message: impl Into<String>) -> GeometryError {
 
 impl From<crate::check::BadValue> for GeometryError {
     fn from(b: crate::check::BadValue) -> GeometryError {
-        gerr(&b.key, format!("= {}: expected {}", b.value, b.expected))
+        gerr(&b.key, b.detail())
     }
 }
 

@@ -112,20 +112,13 @@ impl Mix {
         for (k, v) in &self.proportions_kg_m3 {
             crate::check::non_negative(&format!("proportions_kg_m3.{k}"), *v).map_err(bad)?;
         }
-        let rho = self.density();
-        if !(rho.is_finite() && rho > 0.0) {
-            return Err(key(
-                "density_kg_m3",
-                format!(
-                    " = {rho}: expected a finite value > 0 (give density_kg_m3 or the \
-                     proportions_kg_m3 table)"
-                ),
-            ));
-        }
+        crate::check::positive("density_kg_m3", self.density()).map_err(|e| {
+            bad(e.expecting(
+                "a finite value > 0 (give density_kg_m3 or the proportions_kg_m3 table)",
+            ))
+        })?;
         if let Some(s) = self.slump_flow_m {
-            if !(s.is_finite() && s > 0.0) {
-                return Err(key("slump_flow_m", format!(" = {s}: expected a value > 0")));
-            }
+            crate::check::positive("slump_flow_m", s).map_err(bad)?;
         }
         if self.vgm.restraint.is_some() {
             return Err(key(

@@ -4,8 +4,7 @@
 //! writer of its files.
 
 use super::{
-    FitSummary, HeatMap, LboxSeries, Provenance, Report, ReportInputs, Stage, TimeCurve,
-    VfunnelSeries,
+    FitSummary, HeatMap, LboxSeries, Provenance, Report, ReportInputs, Stage, VfunnelSeries,
 };
 use crate::calibrate::{self, FitJob, Series};
 use crate::concrete::{DeltaN, MixBook};
@@ -279,10 +278,7 @@ fn lbox_series(recs: Vec<sweep::CaseRecord>) -> Vec<LboxSeries> {
             columns,
             fluid_particles: b.fluid_particles,
             delta_n: DeltaN::of(b, nb).curve(),
-            front_nb_m: TimeCurve {
-                time_s: nb.time_s.clone(),
-                value: nb.front_m.clone(),
-            },
+            front_nb_m: nb.curve(&nb.front_m),
         });
     }
     lbox
@@ -384,23 +380,16 @@ fn fit_stage(
     );
     let series = VfunnelSeries {
         mix: mix.into(),
-        data: TimeCurve {
-            time_s: data.time_s.clone(),
-            value: data.mass_kg.clone(),
-        },
+        data: data.mass.clone(),
         data_source: data
             .header
             .get("source")
             .cloned()
             .unwrap_or_else(|| data_path.display().to_string()),
-        b: TimeCurve {
-            time_s: curves.fitted.time_s.clone(),
-            value: curves.fitted.outflow_mass_kg.clone(),
-        },
-        nb: TimeCurve {
-            time_s: curves.no_restraint.time_s.clone(),
-            value: curves.no_restraint.outflow_mass_kg.clone(),
-        },
+        b: curves.fitted.curve(&curves.fitted.outflow_mass_kg),
+        nb: curves
+            .no_restraint
+            .curve(&curves.no_restraint.outflow_mass_kg),
         fill_mass_kg: curves.fitted.fill_mass_kg,
         outflow_time_b_s: curves.fitted.outflow_time_s,
         outflow_time_nb_s: curves.no_restraint.outflow_time_s,

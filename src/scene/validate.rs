@@ -296,11 +296,7 @@ impl SceneSpec {
             c.non_negative("stop.kinetic_energy_below_j", e)?;
         }
         if let Some(f) = s.fluid_fraction_below {
-            if !(f.is_finite() && f > 0.0 && f <= 1.0) {
-                return Err(c
-                    .r
-                    .value("stop.fluid_fraction_below", f, "a fraction in (0, 1]"));
-            }
+            c.wrap(check::fraction("stop.fluid_fraction_below", f))?;
         }
         c.finite("stop.min_time_s", s.min_time_s)
     }

@@ -272,19 +272,20 @@ pub(super) fn study_name(
     Ok(name)
 }
 
-/// `outputs.delta_n_at_s` and `outputs.front_at_s`: times >= 0 s.
+/// `outputs.delta_n_at_s` and `outputs.front_at_s`: times >= 0 s (the key names the time,
+/// 1-based).
 pub(super) fn check_output_times(
     outputs: &OutputsSpec,
     bad: &dyn Fn(&str, String) -> StudyError,
 ) -> Result<(), StudyError> {
-    for (k, t) in outputs
-        .delta_n_at_s
-        .iter()
-        .map(|t| ("outputs.delta_n_at_s", t))
-        .chain(outputs.front_at_s.iter().map(|t| ("outputs.front_at_s", t)))
-    {
-        if !(t.is_finite() && *t >= 0.0) {
-            return Err(bad(k, format!("contains {t}: expected times >= 0 s")));
+    for (key, times) in [
+        ("outputs.delta_n_at_s", &outputs.delta_n_at_s),
+        ("outputs.front_at_s", &outputs.front_at_s),
+    ] {
+        for (k, &t) in times.iter().enumerate() {
+            let key = format!("{key}[{}]", k + 1);
+            crate::check::non_negative(&key, t)
+                .map_err(|e| bad(&key, e.expecting("a finite time >= 0 (s)").detail()))?;
         }
     }
     Ok(())

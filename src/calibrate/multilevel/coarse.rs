@@ -28,7 +28,7 @@ impl Lvl<'_, '_> {
                 masses: e.outcome.as_ref().map(|o| {
                     let r = self.obj.residuals(o);
                     r.iter()
-                        .zip(&self.obj.data.mass_kg)
+                        .zip(&self.obj.data.mass.value)
                         .map(|(r, m)| r + m)
                         .collect()
                 }),
@@ -46,7 +46,7 @@ fn coarse_stage(
     points: &mut Vec<LevelPoint>,
     report: &mut dyn FnMut(&[LevelPoint]),
 ) -> Result<(Real, Surrogate), FitError> {
-    let data = &lvl.obj.data.mass_kg;
+    let data = &lvl.obj.data.mass.value;
     let n = spec.grid_points.max(3);
     let grid: Vec<(Real, Real)> = (0..n)
         .map(|k| {
@@ -185,7 +185,7 @@ fn shape_stage(
     report: &mut dyn FnMut(&[LevelPoint]),
 ) -> Result<Shape, FitError> {
     let (gamma_f, bounds) = (cl.gamma_f, cl.obj.bounds);
-    let n_data = cl.obj.data.mass_kg.len();
+    let n_data = cl.obj.data.mass.value.len();
     let c_at = |pts: &[LevelPoint], d: Real, v: Real| {
         pts.iter()
             .filter(|p| p.vertex == v)

@@ -235,7 +235,7 @@ pub(super) fn fine_search(
     report: &mut dyn FnMut(&[LevelPoint]),
 ) -> Result<(Vec<LevelPoint>, Real), FitError> {
     let (v, surrogate) = (c.v, &c.surrogate);
-    let data = &fl.obj.data.mass_kg;
+    let data = &fl.obj.data.mass.value;
     let n_data = data.len();
     let range = d_sigma_range(&fl.obj.bounds, v, fl.gamma_f).expect("checked above");
     let mut shift = 0.0;

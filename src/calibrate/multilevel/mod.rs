@@ -247,8 +247,8 @@ pub fn run(
     let gamma_f = fine.base.mix.mix.restraint.strain_limit;
     check::greater_than("vertex", spec.vertex, 0.5)
         .map_err(|e| FitError::BadJob(e.option().unit("b / (2 a gamma_f)").to_string()))?;
-    let n_data = fine.data.mass_kg.len();
-    let data = &fine.data.mass_kg;
+    let n_data = fine.data.mass.value.len();
+    let data = &fine.data.mass.value;
     let coarse_name = format!(
         "{} {:.1} mm",
         if one_level { "single" } else { "coarse" },
