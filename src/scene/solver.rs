@@ -20,9 +20,10 @@ const DEFAULT_CFL_ACOUSTIC: Real = 0.25;
 const SOUND_SPEED_OVER_FLOW_SPEED: Real = 10.0;
 
 impl SceneSpec {
-    /// The DFSPH or WCSPH parameters; Err((key, message)).
+    /// The DFSPH or WCSPH parameters, each key the file's or its default (the one place the
+    /// defaults are applied); Err((key, message)).
     pub(super) fn solver_params(&self, domain: &Domain) -> Result<SolverParams, (String, String)> {
-        let s = self.resolved_solver(domain)?;
+        let s = &self.solver;
         let d = SolverParams::default();
         let dfsph = DfsphParams::default();
         let visc = ViscosityParams::default();
@@ -35,7 +36,10 @@ impl SceneSpec {
                 max_iterations: s.max_iterations.unwrap_or(dfsph.max_iterations),
             }),
             IntegratorKind::Wcsph => Integrator::Wcsph(WcsphParams {
-                sound_speed_m_s: s.sound_speed_m_s.unwrap_or(0.0),
+                sound_speed_m_s: match s.sound_speed_m_s {
+                    Some(c) => c,
+                    None => self.default_sound_speed(domain)?,
+                },
                 delta: s.delta.unwrap_or(DEFAULT_DELTA),
                 cfl_acoustic: s.cfl_acoustic.unwrap_or(DEFAULT_CFL_ACOUSTIC),
             }),
@@ -89,49 +93,41 @@ impl SceneSpec {
         })
     }
 
-    /// `[solver]` with every key that applies to its integrator filled in.
+    /// `[solver]` with every key that applies to its integrator filled in from
+    /// [`SceneSpec::solver_params`]. The method kinds stay as given, and the stabilisation is
+    /// written only for the operators that take it, so the resolved scenes (and manifests) of
+    /// runs with the defaults stay as they were.
     pub(super) fn resolved_solver(&self, domain: &Domain) -> Result<SolverSpec, (String, String)> {
+        let p = self.solver_params(domain)?;
         let mut s = self.solver.clone();
-        let d = SolverParams::default();
-        let visc = ViscosityParams::default();
-        s.cfl.get_or_insert(d.cfl);
-        s.max_dt_s.get_or_insert(d.max_dt_s);
-        s.min_dt_s.get_or_insert(d.min_dt_s);
-        s.max_density_error.get_or_insert(d.max_density_error);
-        s.wall_projection.get_or_insert(d.wall_projection);
-        s.viscosity_tolerance.get_or_insert(visc.tolerance);
-        s.viscosity_max_iterations
-            .get_or_insert(visc.max_iterations);
-        s.viscosity_boundary_factor
-            .get_or_insert(visc.boundary_factor);
-        // the operator's keys are written only where it is not the default, so the resolved
-        // scenes (and manifests) of Laplacian runs stay as they were
-        match s.viscosity_operator {
-            Some(ViscosityOperatorKind::StressDivergence) => {
-                s.viscosity_stabilisation
-                    .get_or_insert(crate::sph::viscosity::stress_divergence::DEFAULT_STABILISATION);
+        s.cfl = Some(p.cfl);
+        s.max_dt_s = Some(p.max_dt_s);
+        s.min_dt_s = Some(p.min_dt_s);
+        s.max_density_error = Some(p.max_density_error);
+        s.wall_projection = Some(p.wall_projection);
+        let v = &p.viscosity;
+        s.viscosity_tolerance = Some(v.tolerance);
+        s.viscosity_max_iterations = Some(v.max_iterations);
+        s.viscosity_boundary_factor = Some(v.boundary_factor);
+        match v.operator {
+            ViscosityOperator::StressDivergence { stabilisation }
+            | ViscosityOperator::StressDivergenceDeferred { stabilisation } => {
+                s.viscosity_stabilisation = Some(stabilisation);
             }
-            Some(ViscosityOperatorKind::StressDivergenceDeferred) => {
-                s.viscosity_stabilisation
-                    .get_or_insert(crate::sph::viscosity::deferred_stress::DEFAULT_STABILISATION);
-            }
-            _ => {}
+            ViscosityOperator::Laplacian => {}
         }
-        match s.integrator {
-            IntegratorKind::Dfsph => {
-                let p = DfsphParams::default();
-                s.density_tolerance.get_or_insert(p.density_tolerance);
-                s.divergence_tolerance.get_or_insert(p.divergence_tolerance);
-                s.divergence_solver.get_or_insert(p.divergence_solver);
-                s.min_iterations.get_or_insert(p.min_iterations);
-                s.max_iterations.get_or_insert(p.max_iterations);
+        match p.integrator {
+            Integrator::Dfsph(d) => {
+                s.density_tolerance = Some(d.density_tolerance);
+                s.divergence_tolerance = Some(d.divergence_tolerance);
+                s.divergence_solver = Some(d.divergence_solver);
+                s.min_iterations = Some(d.min_iterations);
+                s.max_iterations = Some(d.max_iterations);
             }
-            IntegratorKind::Wcsph => {
-                if s.sound_speed_m_s.is_none() {
-                    s.sound_speed_m_s = Some(self.default_sound_speed(domain)?);
-                }
-                s.delta.get_or_insert(DEFAULT_DELTA);
-                s.cfl_acoustic.get_or_insert(DEFAULT_CFL_ACOUSTIC);
+            Integrator::Wcsph(w) => {
+                s.sound_speed_m_s = Some(w.sound_speed_m_s);
+                s.delta = Some(w.delta);
+                s.cfl_acoustic = Some(w.cfl_acoustic);
             }
         }
         Ok(s)
