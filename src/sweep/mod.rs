@@ -143,59 +143,6 @@ pub struct SweepReport {
     pub merge: Option<MergeReport>,
 }
 
-impl SweepJob {
-    /// What a sweep says of an event: where it starts and what is left, or a finished case.
-    pub fn event_line(&self, e: &Event) -> String {
-        match e {
-            Event::Start {
-                cases,
-                in_shard,
-                skipped,
-                pending,
-                threads,
-            } => format!(
-                "sweep {}: {cases} cases{}, {skipped} finished before, {pending} to run on \
-                 {threads} threads -> {}",
-                self.study.name,
-                self.shard
-                    .map(|(i, n)| format!(" (shard {i}/{n}: {in_shard})"))
-                    .unwrap_or_default(),
-                self.out.display()
-            ),
-            Event::CaseDone {
-                index,
-                label,
-                error,
-                done,
-                pending,
-                ..
-            } => match error {
-                None => format!("case {} done ({label}) [{done}/{pending}]", index + 1),
-                Some(e) => format!(
-                    "case {} FAILED ({label}): {e} [{done}/{pending}]",
-                    index + 1
-                ),
-            },
-        }
-    }
-
-    /// The machine-readable last line of `rep` (tests and scripts read it).
-    pub fn report_line(&self, rep: &SweepReport) -> String {
-        format!(
-            "sweep {}: cases {}, in shard {}, computed {}, skipped {}, failed {}, threads {}, \
-             wall {:.2} s",
-            self.study.name,
-            rep.cases,
-            rep.in_shard,
-            rep.computed,
-            rep.skipped,
-            rep.failed,
-            rep.threads,
-            rep.wall_s
-        )
-    }
-}
-
 /// "I/N" -> (I, N), 1 <= I <= N (`--shard`); the message says the form.
 pub fn parse_shard(s: &str) -> Result<(u32, u32), String> {
     let bad = || format!("--shard {s}: expected I/N with 1 <= I <= N, e.g. --shard 1/4");

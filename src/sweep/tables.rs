@@ -1,9 +1,10 @@
 //! The tables of a study, assembled from whatever case files exist: `delta_n.csv` (long
 //! format), `summary.csv` and `summary.md` (a row a case, missing cases included as such).
 //! Rows follow the expansion order and every number prints as Rust's shortest round-trip
-//! form, so the same case files give the same bytes whichever run or shards made them.
+//! form, so the same case files give the same bytes whichever run or shards made them. And
+//! the lines a sweep and a merge print.
 
-use super::{io, read_case, read_study, CaseRecord, SweepError};
+use super::{io, read_case, read_study, CaseRecord, Event, SweepError, SweepJob, SweepReport};
 use crate::concrete::DeltaN;
 use crate::output::write_atomic;
 use crate::sph::Real;
@@ -49,6 +50,59 @@ impl MergeReport {
             self.ok,
             self.failed,
             self.missing.len()
+        )
+    }
+}
+
+impl SweepJob {
+    /// What a sweep says of an event: where it starts and what is left, or a finished case.
+    pub fn event_line(&self, e: &Event) -> String {
+        match e {
+            Event::Start {
+                cases,
+                in_shard,
+                skipped,
+                pending,
+                threads,
+            } => format!(
+                "sweep {}: {cases} cases{}, {skipped} finished before, {pending} to run on \
+                 {threads} threads -> {}",
+                self.study.name,
+                self.shard
+                    .map(|(i, n)| format!(" (shard {i}/{n}: {in_shard})"))
+                    .unwrap_or_default(),
+                self.out.display()
+            ),
+            Event::CaseDone {
+                index,
+                label,
+                error,
+                done,
+                pending,
+                ..
+            } => match error {
+                None => format!("case {} done ({label}) [{done}/{pending}]", index + 1),
+                Some(e) => format!(
+                    "case {} FAILED ({label}): {e} [{done}/{pending}]",
+                    index + 1
+                ),
+            },
+        }
+    }
+
+    /// The machine-readable last line of `rep` (tests and scripts read it).
+    pub fn report_line(&self, rep: &SweepReport) -> String {
+        format!(
+            "sweep {}: cases {}, in shard {}, computed {}, skipped {}, failed {}, threads {}, \
+             wall {:.2} s",
+            self.study.name,
+            rep.cases,
+            rep.in_shard,
+            rep.computed,
+            rep.skipped,
+            rep.failed,
+            rep.threads,
+            rep.wall_s
         )
     }
 }
