@@ -1,7 +1,7 @@
 //! The files of a fit: `fit.json`, `best.csv` and `fit.svg` (the data, the fitted curve and the
 //! no-restraint curve, as [Li2019] Fig. 9). Every file is written atomically.
 
-use super::{FitCurves, FitReport};
+use super::{FitCurves, FitJob, FitReport};
 use crate::output::write_atomic;
 use std::path::Path;
 
@@ -16,12 +16,17 @@ pub fn write(dir: &Path, report: &FitReport, curves: &FitCurves) -> std::io::Res
         "fitted_mass_kg",
         "no_restraint_mass_kg",
     ])?;
-    for k in 0..curves.time_s.len() {
+    let (data, b, nb) = (
+        &curves.data,
+        &curves.fitted_at_data,
+        &curves.no_restraint_at_data,
+    );
+    for k in 0..data.time_s.len() {
         w.write_record([
-            curves.time_s[k].to_string(),
-            curves.data_kg[k].to_string(),
-            curves.fitted_kg[k].to_string(),
-            curves.no_restraint_kg[k].to_string(),
+            data.time_s[k].to_string(),
+            data.value[k].to_string(),
+            b.value[k].to_string(),
+            nb.value[k].to_string(),
         ])?;
     }
     let bytes = w
@@ -52,25 +57,22 @@ pub fn plot(report: &FitReport, c: &FitCurves) -> Result<String, String> {
                 .join(" vs ")
         ));
     }
-    let curve = |o: &crate::concrete::Outcome| -> Vec<(f64, f64)> {
-        o.time_s
-            .iter()
-            .copied()
-            .zip(o.outflow_mass_kg.iter().copied())
-            .collect()
-    };
-    let data: Vec<(f64, f64)> = c
-        .time_s
-        .iter()
-        .copied()
-        .zip(c.data_kg.iter().copied())
-        .collect();
+    let curve = |o: &crate::concrete::Outcome| o.curve(&o.outflow_mass_kg).points();
     Ok(crate::output::plot::mass_time(
         &title,
-        &data,
+        &c.data.points(),
         ("SPH, restraint (fitted a, b)", curve(&c.fitted)),
         ("SPH, no restraint", curve(&c.no_restraint)),
     ))
+}
+
+/// The first line of `calib fit` on `name`: the spacing and where it came from.
+pub fn spacing_line(name: &str, job: &FitJob) -> String {
+    format!(
+        "fit {name}: dx = {} mm from {}",
+        1e3 * job.dx_m,
+        job.dx_source
+    )
 }
 
 /// What `calib fit` prints when done: the answer, the levels of a multilevel fit, the

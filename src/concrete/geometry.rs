@@ -38,7 +38,7 @@ pub(super) fn gerr(key: &str, message: impl Into<String>) -> GeometryError {
 
 impl From<crate::check::BadValue> for GeometryError {
     fn from(b: crate::check::BadValue) -> GeometryError {
-        gerr(&b.key, format!("= {}: expected {}", b.value, b.expected))
+        gerr(&b.key, b.detail())
     }
 }
 
@@ -49,6 +49,25 @@ pub(super) fn positive(key: &str, v: Real) -> Result<(), GeometryError> {
 
 pub(super) fn non_negative(key: &str, v: Real) -> Result<(), GeometryError> {
     crate::check::non_negative(key, v)?;
+    Ok(())
+}
+
+/// The keys every test has: the settling time before the opening (>= 0), its viscosity and
+/// the simulated time after it (> 0).
+pub(super) fn check_times(settle: (Real, Real), end_time_s: Real) -> Result<(), GeometryError> {
+    non_negative("settle_s", settle.0)?;
+    positive("settle_viscosity_pa_s", settle.1)?;
+    positive("end_time_s", end_time_s)
+}
+
+/// `key = v` below the value `limit` of `limit_key`.
+pub(super) fn less_than(
+    key: &str,
+    v: Real,
+    limit_key: &str,
+    limit: Real,
+) -> Result<(), GeometryError> {
+    crate::check::less_than(key, v, limit, &format!("{limit_key} = {limit}"))?;
     Ok(())
 }
 
@@ -88,7 +107,8 @@ impl TestSpec {
 
 /// The start of a generated scene: name, resolution, times (a settling phase of `settle_s`
 /// at `settle` = (settle_s, viscosity) before the gate opens at t = 0, see
-/// `rheology::settling`; outputs every 0.1 s) and the material.
+/// `rheology::settling`; outputs every 0.1 s) and the material; with the thickness of the
+/// boundary layers, ceil(2 h/dx) dx, m (gates and doors are as thick).
 pub(super) fn generated_scene(
     name: &str,
     dx: Real,
@@ -96,7 +116,7 @@ pub(super) fn generated_scene(
     settle: (Real, Real),
     end_s: Real,
     material: Material,
-) -> SceneSpec {
+) -> (SceneSpec, Real) {
     let (settle_s, viscosity_pa_s) = settle;
     // 0 - settle, not -settle: no settling starts at +0.0 (a file's `start_time_s = 0`)
     let mut s = SceneSpec::new(name, dx, h_over_dx, (0.0 - settle_s, end_s), 0.1, material);
@@ -106,7 +126,7 @@ pub(super) fn generated_scene(
             viscosity_pa_s,
         });
     }
-    s
+    (s, (2.0 * h_over_dx).ceil() * dx)
 }
 
 /// 100 Pa s: about a tenth of the VGM's pre-failure viscosity at rest near the free surface

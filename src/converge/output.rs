@@ -100,6 +100,18 @@ pub fn markdown_table(r: &ConvergeReport) -> String {
     s
 }
 
+/// The console summary of `r` (its files in `out`): the table and what ran.
+pub fn summary(r: &ConvergeReport, out: &Path) -> String {
+    format!(
+        "{}{} simulations run, {} from the cache, {:.1} s wall -> {}\n",
+        text_table(r),
+        r.provenance.simulations_run,
+        r.provenance.simulations_cached,
+        r.provenance.wall_s,
+        out.display()
+    )
+}
+
 /// The table as aligned plain text (the console summary).
 pub fn text_table(r: &ConvergeReport) -> String {
     let rows = table(r);
@@ -146,11 +158,11 @@ pub fn markdown(r: &ConvergeReport) -> String {
             .map(|&d| mm(d))
             .collect::<Vec<_>>()
             .join(" / "),
-        p.calib_version,
-        p.git_commit,
-        p.date_utc,
-        p.machine,
-        p.threads,
+        p.made.calib_version,
+        p.made.git_commit,
+        p.made.date_utc,
+        p.made.machine,
+        p.made.threads,
         p.wall_s,
         p.simulations_run,
         p.simulations_cached

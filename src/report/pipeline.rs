@@ -4,8 +4,7 @@
 //! writer of its files.
 
 use super::{
-    FitSummary, HeatMap, LboxSeries, Provenance, Report, ReportInputs, Stage, TimeCurve,
-    VfunnelSeries,
+    FitSummary, HeatMap, LboxSeries, Provenance, Report, ReportInputs, Stage, VfunnelSeries,
 };
 use crate::calibrate::{self, FitJob, Series};
 use crate::concrete::{DeltaN, MixBook};
@@ -82,6 +81,28 @@ impl Profile {
             converge_ladder_m: converge::LADDER_M.to_vec(),
             converge_end_s: None,
         }
+    }
+}
+
+impl crate::choice::Choice for Profile {
+    fn choices() -> Vec<(Profile, &'static str, &'static str)> {
+        vec![
+            (
+                Profile::quick(),
+                "quick",
+                "Minutes, coarse (dx = 25-30 mm): for the test suite and a first look",
+            ),
+            (
+                Profile::nightly(),
+                "nightly",
+                "Under 60 minutes on 2 cores (dx = 15 mm)",
+            ),
+            (
+                Profile::paper(),
+                "paper",
+                "The paper's resolution (dx = 10 mm): hours",
+            ),
+        ]
     }
 }
 
@@ -230,14 +251,9 @@ pub fn build(p: &Profile, out: &Path, cache: &Path, quiet: bool) -> Result<Repor
         stages,
         convergence,
     };
-    let (v, c) = output::version();
     Ok(Report {
         provenance: Provenance {
-            calib_version: v.into(),
-            git_commit: c.into(),
-            date_utc: output::utc_now(),
-            machine: output::machine(),
-            threads: rayon::current_num_threads(),
+            made: output::Stamp::now(),
             profile: p.name.into(),
             total_wall_s: t0.elapsed().as_secs_f64(),
         },
@@ -262,10 +278,7 @@ fn lbox_series(recs: Vec<sweep::CaseRecord>) -> Vec<LboxSeries> {
             columns,
             fluid_particles: b.fluid_particles,
             delta_n: DeltaN::of(b, nb).curve(),
-            front_nb_m: TimeCurve {
-                time_s: nb.time_s.clone(),
-                value: nb.front_m.clone(),
-            },
+            front_nb_m: nb.curve(&nb.front_m),
         });
     }
     lbox
@@ -367,23 +380,16 @@ fn fit_stage(
     );
     let series = VfunnelSeries {
         mix: mix.into(),
-        data: TimeCurve {
-            time_s: data.time_s.clone(),
-            value: data.mass_kg.clone(),
-        },
+        data: data.mass.clone(),
         data_source: data
             .header
             .get("source")
             .cloned()
             .unwrap_or_else(|| data_path.display().to_string()),
-        b: TimeCurve {
-            time_s: curves.fitted.time_s.clone(),
-            value: curves.fitted.outflow_mass_kg.clone(),
-        },
-        nb: TimeCurve {
-            time_s: curves.no_restraint.time_s.clone(),
-            value: curves.no_restraint.outflow_mass_kg.clone(),
-        },
+        b: curves.fitted.curve(&curves.fitted.outflow_mass_kg),
+        nb: curves
+            .no_restraint
+            .curve(&curves.no_restraint.outflow_mass_kg),
         fill_mass_kg: curves.fitted.fill_mass_kg,
         outflow_time_b_s: curves.fitted.outflow_time_s,
         outflow_time_nb_s: curves.no_restraint.outflow_time_s,

@@ -42,6 +42,28 @@ pub enum Parallelism {
     Particles,
 }
 
+impl crate::choice::Choice for Parallelism {
+    fn choices() -> Vec<(Parallelism, &'static str, &'static str)> {
+        vec![
+            (
+                Parallelism::Cases,
+                "cases",
+                "Runs fan out, one thread each (default)",
+            ),
+            (
+                Parallelism::Nested,
+                "nested",
+                "Runs fan out; idle threads help the running ones' particle loops",
+            ),
+            (
+                Parallelism::Particles,
+                "particles",
+                "One run at a time, its particle loops parallel",
+            ),
+        ]
+    }
+}
+
 /// A sweep to run: the expanded study and where and how to run it.
 #[derive(Clone, Debug)]
 pub struct SweepJob {
@@ -119,59 +141,6 @@ pub struct SweepReport {
     pub threads: usize,
     /// The tables' merge (unsharded runs only).
     pub merge: Option<MergeReport>,
-}
-
-impl SweepJob {
-    /// What a sweep says of an event: where it starts and what is left, or a finished case.
-    pub fn event_line(&self, e: &Event) -> String {
-        match e {
-            Event::Start {
-                cases,
-                in_shard,
-                skipped,
-                pending,
-                threads,
-            } => format!(
-                "sweep {}: {cases} cases{}, {skipped} finished before, {pending} to run on \
-                 {threads} threads -> {}",
-                self.study.name,
-                self.shard
-                    .map(|(i, n)| format!(" (shard {i}/{n}: {in_shard})"))
-                    .unwrap_or_default(),
-                self.out.display()
-            ),
-            Event::CaseDone {
-                index,
-                label,
-                error,
-                done,
-                pending,
-                ..
-            } => match error {
-                None => format!("case {} done ({label}) [{done}/{pending}]", index + 1),
-                Some(e) => format!(
-                    "case {} FAILED ({label}): {e} [{done}/{pending}]",
-                    index + 1
-                ),
-            },
-        }
-    }
-
-    /// The machine-readable last line of `rep` (tests and scripts read it).
-    pub fn report_line(&self, rep: &SweepReport) -> String {
-        format!(
-            "sweep {}: cases {}, in shard {}, computed {}, skipped {}, failed {}, threads {}, \
-             wall {:.2} s",
-            self.study.name,
-            rep.cases,
-            rep.in_shard,
-            rep.computed,
-            rep.skipped,
-            rep.failed,
-            rep.threads,
-            rep.wall_s
-        )
-    }
 }
 
 /// "I/N" -> (I, N), 1 <= I <= N (`--shard`); the message says the form.
