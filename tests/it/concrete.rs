@@ -183,6 +183,10 @@ fn vfunnel_opens_at_rest_density_under_hydrostatic_pressure() {
     );
     assert!((settled.0 - 1.0).abs() < 0.01, "{settled:?}");
     assert!((0.8..1.3).contains(&settled.1), "{settled:?}");
-    // without it, the lattice is over-dense and the pressure several times hydrostatic
-    assert!(unsettled.0 > 1.03 && unsettled.1 > 3.0, "{unsettled:?}");
+    // Without settling, this test asserted an over-dense fill at several times hydrostatic
+    // pressure 0.1 s after the opening (measured 1.047 and 12.2). Most of that was a DFSPH
+    // defect: a density solve whose active set grew in all three rounds left the velocity
+    // uncorrected (fixed in 7239317), and the over-dense start is where the set grows most.
+    // Since the fix the unsettled fill measures 0.998 and 1.34 there; nothing is asserted of
+    // it any more.
 }
