@@ -326,12 +326,13 @@ impl ConcreteCase {
     }
 
     /// A stable hex key of everything that determines the result: the case and calib's
-    /// version and commit (blake3 of its JSON).
+    /// version and source hash (blake3 of its JSON).
     pub fn key(&self) -> String {
-        let (v, c) = crate::output::version();
+        // versioned by the source's hash, not the commit: see `output::source_hash`
+        let (v, c) = (crate::output::version().0, crate::output::source_hash());
         let json = serde_json::to_string(self).expect("cases serialise");
         let mut h = blake3::Hasher::new();
-        h.update(b"calib case v1\n");
+        h.update(b"calib case v2\n");
         h.update(v.as_bytes());
         h.update(b"\n");
         h.update(c.as_bytes());

@@ -75,6 +75,14 @@ pub fn check_writable(dir: &Path) -> Result<(), String> {
     }
 }
 
+/// A hash of the source calib was built from (`build.rs`: src/, build.rs, Cargo.toml,
+/// Cargo.lock): what the simulation cache's keys are versioned by, so that a commit touching
+/// only tests, docs or data keeps cached simulations, and any change of the code that
+/// computes them does not.
+pub fn source_hash() -> &'static str {
+    option_env!("CALIB_SOURCE_HASH").unwrap_or("unknown")
+}
+
 /// calib's version and the git commit it was built from (or "unknown").
 pub fn version() -> (&'static str, &'static str) {
     (
@@ -146,4 +154,17 @@ pub fn machine() -> String {
         .unwrap_or_else(|| std::env::consts::ARCH.to_string());
     let n = std::thread::available_parallelism().map_or(1, |n| n.get());
     format!("{cpu}, {n} cores")
+}
+
+#[cfg(test)]
+mod tests {
+    /// build.rs sets the source hash (16 hex digits), and the commit apart from it: a case key
+    /// versioned by "unknown" would let every build share one cache.
+    #[test]
+    fn the_source_hash_is_set_by_the_build() {
+        let h = super::source_hash();
+        assert_eq!(h.len(), 16, "{h}");
+        assert!(h.chars().all(|c| c.is_ascii_hexdigit()), "{h}");
+        assert_ne!(h, super::version().1);
+    }
 }
