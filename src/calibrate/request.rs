@@ -25,8 +25,6 @@ pub struct FitRequest {
     pub method: Method,
     /// Multilevel: the coarse level's spacing, m.
     pub coarse_dx_m: Real,
-    /// Multilevel: the coarse spacings tried when a coarse level's best lies on a bound, m.
-    pub fallback_dx_m: Vec<Real>,
     /// Multilevel: the start (and held) vertex b / (2 a gamma_f).
     pub vertex: Real,
     pub fit_vertex: bool,
@@ -224,10 +222,6 @@ impl FitRequest {
         job.multilevel.grid_points = self.grid;
         job.multilevel.max_fine_simulations = self.max_fine;
         option(check::positive("--coarse-dx", self.coarse_dx_m), "m")?;
-        for &d in &self.fallback_dx_m {
-            option(check::positive("--coarse-fallback-dx", d), "m")?;
-        }
-        job.multilevel.fallback_dx_m = self.fallback_dx_m.clone();
         option(
             check::greater_than("--vertex", self.vertex, 0.5),
             "b / (2 a gamma_f)",

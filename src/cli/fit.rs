@@ -34,12 +34,6 @@ pub struct FitArgs {
     /// Multilevel: the coarse level's spacing, m (at or above the fit's spacing: one level).
     #[arg(long, default_value_t = 0.02)]
     pub coarse_dx: f64,
-    /// Multilevel: coarse spacings tried in turn, m, when the coarse level's best lies on a
-    /// bound of d_sigma (its curves cannot reach the data); only those between the last coarse
-    /// spacing and the fit's count (so a value at or above --coarse-dx turns the fallback
-    /// off); with none left the fit runs at one level.
-    #[arg(long, value_delimiter = ',', default_value = "0.015")]
-    pub coarse_fallback_dx: Vec<f64>,
     /// Multilevel: the start (and, unless the data tell, held) vertex b / (2 a gamma_f) of
     /// Eq. 12's parabola (> 0.5).
     #[arg(long, default_value_t = 1.0)]
@@ -110,7 +104,6 @@ impl FitArgs {
             dx_m: self.dx,
             method: self.method,
             coarse_dx_m: self.coarse_dx,
-            fallback_dx_m: self.coarse_fallback_dx.clone(),
             vertex: self.vertex,
             fit_vertex: self.fit_vertex,
             grid: self.grid,

@@ -19,10 +19,7 @@
 //!    simulated on a grid of d_sigma over its whole range (in parallel); the curves, interpolated
 //!    in d_sigma per data time (monotone cubic, [FC80]), are a surrogate whose misfit Brent's
 //!    method minimises [Brent73]; each minimum is confirmed by a simulation, which joins the grid,
-//!    until two agree. A coarse optimum on a bound of the range means the coarse curves cannot
-//!    reach the data (the series-2 funnel jams at 20 mm); the level is kept in the report and
-//!    the next spacing of [`MultilevelSpec::fallback_dx_m`] (default 15 mm) becomes the coarse
-//!    level, or, with none left, the fit runs at its own spacing alone (one level).
+//!    until two agree.
 //! 2. Shape: at the coarse optimum, the curve at a profile of vertices; the report says whether
 //!    some vertex lowers the sum of squares by more than the 95 % chi-square quantile of one
 //!    degree of freedom times the residual variance. The vertex is held unless
@@ -43,7 +40,10 @@
 //!    d_sigma with another time profile than the 10 mm ones.) The reported point is the fine
 //!    simulation with the lowest misfit (at one level, the grid's simulations are at the fit's
 //!    spacing too and count: the main job of stop 18 reported 322.6 Pa at 0.124 kg RMS from
-//!    the refine stage while its grid held 325.2 Pa at 0.078 kg).
+//!    the refine stage while its grid held 325.9 Pa at 0.078 kg). A coarse level at 15 mm
+//!    instead of 20 mm does not help series 2: its best lies on the bound 0 Pa too (0.58 kg
+//!    RMS, 7 simulations, `--coarse-dx 0.015` on 1dd2caa), so the coarse funnel's outflow at
+//!    any d_sigma is slower than the 10 mm data (issue 12's series-2 spacing ladder).
 //!
 //! # Uncertainty
 //! - Statistical: s / |J|, s^2 = SSR / (n - 1) at the reported point, J = d(curve)/d(d_sigma)
@@ -98,14 +98,6 @@ pub const MAX_SECANT_FRACTION: Real = 0.4;
 pub struct MultilevelSpec {
     /// Spacing of the coarse level, m. At or above the fit's own spacing the fit is one level.
     pub coarse_dx_m: Real,
-    /// Coarse spacings tried in turn, m, when a coarse level's best lies on a bound of the
-    /// d_sigma range (its curves cannot reach the data: the series-2 funnel jams at 20 mm);
-    /// only those between the coarse level's and the fit's own spacing count. When none is
-    /// left the fit runs at its own spacing alone. Default [15 mm]: on series 2 at 10 mm the
-    /// 20 mm level's best lies on the bound 0 Pa (stop 17), and the 15 mm funnel empties
-    /// within 9.5 % of the 10 mm one (11.68 against 10.67 s, `calib converge vfunnel`).
-    #[serde(default)]
-    pub fallback_dx_m: Vec<Real>,
     /// Coarse grid of d_sigma: number of points over its range (>= 3).
     pub grid_points: usize,
     /// Start (and held) vertex v = b / (2 a gamma_f). Default 1: the restraint stress reaches
@@ -131,7 +123,6 @@ impl Default for MultilevelSpec {
     fn default() -> MultilevelSpec {
         MultilevelSpec {
             coarse_dx_m: 0.02,
-            fallback_dx_m: vec![0.015],
             grid_points: 7,
             vertex: 1.0,
             vertex_profile: vec![0.6, 0.75, 1.5, 3.0],
@@ -272,15 +263,6 @@ fn bound_at(d: Real, (lo, hi): (Real, Real), tol: Real) -> Option<Real> {
     }
 }
 
-/// The first of `fallbacks` (m) strictly between the fine spacing and the coarse one just
-/// tried, if any.
-fn next_coarse_dx(fallbacks: &[Real], coarse_dx: Real, fine_dx: Real) -> Option<Real> {
-    fallbacks
-        .iter()
-        .copied()
-        .find(|&d| d < coarse_dx * (1.0 - 1e-9) && d > fine_dx * (1.0 + 1e-9))
-}
-
 /// Runs the multilevel fit: `coarse` and `fine` are the objectives at the two spacings (the
 /// same object for a one-level fit), `one_level` says which. Returns the report and the
 /// fitted (a, b).
@@ -309,29 +291,17 @@ pub fn run(
     if !one_level {
         if let Some(bound) = on_bound(&c, coarse, spec, gamma_f) {
             // The coarse curves cannot reach the data (e.g. a coarse funnel that jams): there is
-            // no coarse optimum for the fine level to map. The next fallback spacing becomes the
-            // coarse level; without one the fit runs at the fine spacing alone, and no
-            // resolution error bar can be given.
-            let next = next_coarse_dx(&spec.fallback_dx_m, coarse.base.dx_m, fine.base.dx_m);
-            let goes_on = match next {
-                Some(dx) => format!("the fit goes on with a coarse level at {:.1} mm", 1e3 * dx),
-                None => "the fit goes on at one level".into(),
-            };
-            let note = format!("{coarse_name} (best on the bound {bound:.1} Pa: {goes_on})");
+            // no coarse optimum for the fine level to map, so the fit runs at the fine spacing
+            // alone, and no resolution error bar can be given.
+            let note = format!(
+                "{coarse_name} (best on the bound {bound:.1} Pa: the fit goes on at one level)"
+            );
             let runs = c.level.simulations_run;
             report_best(&c.level.points, &note, runs, gamma_f, progress);
-            let (mut report, pa) = match next {
-                Some(dx) => {
-                    let mut base = fine.base.clone();
-                    base.dx_m = dx;
-                    let next_obj = Objective::new(fine.data, base, fine.bounds, fine.cache);
-                    run(&next_obj, fine, false, spec, progress)?
-                }
-                None => run(fine, fine, true, spec, progress)?,
-            };
+            let (mut report, pa) = run(fine, fine, true, spec, progress)?;
             report.verdict = format!(
                 "{}; the {coarse_name} level's best d_sigma lay on the bound {bound:.1} Pa \
-                 (its curves cannot reach the data), so {goes_on}",
+                 (its curves cannot reach the data), so the fit ran at one level",
                 report.verdict
             );
             report.levels.insert(0, c.level);
@@ -413,22 +383,7 @@ pub fn run(
 
 #[cfg(test)]
 mod tests {
-    use super::{bound_at, next_coarse_dx};
-
-    #[test]
-    fn the_next_coarse_level_lies_between_the_last_one_and_the_fit() {
-        // the default: 20 mm on the bound -> 15 mm -> one level at 10 mm
-        assert_eq!(next_coarse_dx(&[0.015], 0.02, 0.01), Some(0.015));
-        assert_eq!(next_coarse_dx(&[0.015], 0.015, 0.01), None);
-        // none between: a fit at 15 mm or finer than the list
-        assert_eq!(next_coarse_dx(&[0.015], 0.02, 0.015), None);
-        assert_eq!(next_coarse_dx(&[], 0.02, 0.01), None);
-        // the first that qualifies, in the given order
-        assert_eq!(
-            next_coarse_dx(&[0.03, 0.0125, 0.015], 0.02, 0.01),
-            Some(0.0125)
-        );
-    }
+    use super::bound_at;
 
     #[test]
     fn a_coarse_answer_on_either_end_of_the_range_is_on_a_bound() {
