@@ -4,7 +4,10 @@ use super::Real;
 use std::ops::{Add, AddAssign, Div, Index, IndexMut, Mul, Neg, Sub, SubAssign};
 
 /// A 3D vector (position in m, velocity in m/s, ... as the field's doc says).
+/// `repr(transparent)`: laid out as `[Real; 3]` (the AVX2 pair sum of `viscosity::lanes`
+/// reads a `&[Vec3]` as `3 n` reals).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(transparent)]
 pub struct Vec3(pub [Real; 3]);
 
 impl Vec3 {

@@ -1,5 +1,6 @@
 //! Viscosity integrators.
 pub mod deferred_stress;
+mod lanes;
 pub mod stress_divergence;
 pub mod wall_slip;
 pub mod weiler2018;
@@ -173,7 +174,8 @@ fn apply_rows(
 }
 
 /// `acc` plus the Laplacian's fluid pair terms of particle i applied to x, sum_j k_ij x_ij
-/// (x_ij . (x_i - x_j)), over its pairs `p`; `kf` the coefficients of its chunk.
+/// (x_ij . (x_i - x_j)), over its pairs `p`; `kf` the coefficients of its chunk. (The
+/// [Weiler2018] operator sums the same terms in the lanes of [`lanes`].)
 #[inline(always)]
 fn add_laplacian_pairs(
     mut acc: Vec3,

@@ -14,7 +14,8 @@
 //! [Akinci2012] volumes) add 2 k_ib x_ib (x_ib . v_i), mu_b = boundary_factor * mu_i (mirror velocity, below).
 //! The initial guess is warm-started with last step's correction v - v* [Weiler2018, Sec. 4.3].
 
-use super::{add_laplacian_pairs, apply_rows, block_inverse, LaplacianCoefficients, ViscousSystem};
+use super::lanes::{self, Blocks};
+use super::{apply_rows, block_inverse, LaplacianCoefficients, ViscousSystem};
 use crate::sph::coarse::Coarse;
 use crate::sph::linsolve::LinearSystem;
 use crate::sph::reduce::CHUNK;
@@ -27,6 +28,8 @@ use rayon::prelude::*;
 #[derive(Default)]
 pub struct Weiler2018 {
     kf: Vec<Vec<Real>>,
+    /// The same pairs per chunk in blocks of four, for the product ([`lanes`]).
+    blocks: Vec<Blocks>,
     /// Per particle, the wall block of the system (no-slip: sum of the mirrored pair terms,
     /// [`super::WALL_MIRROR`]).
     wall: Vec<Sym3>,
@@ -104,6 +107,7 @@ impl Weiler2018 {
         let coef = LaplacianCoefficients::new(sys, params);
         let nchunks = n.div_ceil(CHUNK);
         self.kf.resize_with(nchunks, Vec::new);
+        self.blocks.resize_with(nchunks, Blocks::default);
         self.precond.resize(n, Sym3::default());
         self.wall.resize(n, Sym3::default());
         let slip = !sys.wall_drag.is_empty();
@@ -111,26 +115,30 @@ impl Weiler2018 {
         // Pair coefficients and block-Jacobi preconditioner, chunk by chunk.
         self.kf
             .par_iter_mut()
+            .zip(self.blocks.par_iter_mut())
             .zip(self.wall.par_chunks_mut(CHUNK))
             .zip(self.precond.par_chunks_mut(CHUNK))
             .zip(self.stiffness.par_iter_mut())
             .enumerate()
-            .for_each(|(ci, (((kf, wall), pre), stiff))| {
+            .for_each(|(ci, ((((kf, blocks), wall), pre), stiff))| {
                 *stiff = 0.0;
                 let fc = &sys.hood.fluid.chunks[ci];
                 let bc = &sys.hood.boundary.chunks[ci];
                 kf.clear();
+                blocks.clear();
                 let base = ci * CHUNK;
                 for (l, (pslot, wslot)) in pre.iter_mut().zip(wall.iter_mut()).enumerate() {
                     let i = base + l;
                     let mut d = Sym3([m, m, m, 0.0, 0.0, 0.0]);
                     let nf = fc.nbrs(l);
+                    let k0 = kf.len();
                     for k in 0..nf.len() {
                         let x = nf.x[k];
                         let kij = coef.fluid(i, nf.j[k] as usize, x, nf.gf[k]);
                         kf.push(kij);
                         d.add_outer(x, kij);
                     }
+                    blocks.push(i as u32, nf.x, nf.j, &kf[k0..]);
                     let nb = bc.nbrs(l);
                     let mut w = Sym3::default();
                     for k in 0..nb.len() {
@@ -161,7 +169,7 @@ impl Weiler2018 {
         );
         Operator {
             sys,
-            kf: &self.kf,
+            blocks: &self.blocks,
             wall: &self.wall,
             precond: &self.precond,
             coarse,
@@ -212,7 +220,7 @@ fn coarse_level<'c>(
 /// The system matrix m I + dt K of one solve, with its block-Jacobi preconditioner.
 struct Operator<'a> {
     sys: &'a ViscousSystem<'a>,
-    kf: &'a [Vec<Real>],
+    blocks: &'a [Blocks],
     wall: &'a [Sym3],
     precond: &'a [Sym3],
     coarse: Option<&'a mut Coarse>,
@@ -224,10 +232,11 @@ impl LinearSystem<Vec3> for Operator<'_> {
     }
     /// out = (m I + dt K) x and x . out, in one gather pass.
     fn apply_dot(&mut self, x: &[Vec3], out: &mut [Vec3]) -> Real {
-        let (sys, kf, wall) = (self.sys, self.kf, self.wall);
+        let (sys, blocks, wall) = (self.sys, self.blocks, self.wall);
         let m = sys.mass;
         apply_rows(sys.hood.fluid, x, out, |i, p| {
-            add_laplacian_pairs(x[i] * m, x, i, &p, &kf[p.chunk]) + wall[i].mul_vec(x[i])
+            let (b, js) = blocks[p.chunk].of(i % CHUNK);
+            lanes::add_pairs(x[i] * m, x, x[i], b, js) + wall[i].mul_vec(x[i])
         })
     }
     fn precondition(&self, i: usize, r: Vec3) -> Vec3 {
