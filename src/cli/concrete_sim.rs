@@ -55,6 +55,10 @@ pub struct ConcreteArgs {
     /// Preconditioner of the viscosity solve (default: the solver's, block-jacobi).
     #[arg(long, value_parser = pick::<ViscosityPreconditionerKind>())]
     pub viscosity_preconditioner: Option<ViscosityPreconditionerKind>,
+    /// The time step's cap, s (default: the solver's, 0.005). The V-funnel's outflow is not
+    /// converged in it at the default (README, "Convergence under refinement").
+    #[arg(long)]
+    pub max_dt: Option<f64>,
 }
 
 impl ConcreteArgs {
@@ -75,6 +79,7 @@ impl ConcreteArgs {
             end_time_s: self.end_time,
             viscosity_operator: self.viscosity_operator,
             viscosity_preconditioner: self.viscosity_preconditioner,
+            max_dt_s: self.max_dt,
         }
     }
 }

@@ -121,6 +121,12 @@ pub struct ConcreteCase {
     /// set, so replica 0, the unperturbed case, keeps the key it had before ensembles.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub jitter: Option<crate::scene::schema::JitterSpec>,
+    /// The time step's cap, s (default: the solver's, 5 ms); absent from the JSON (and so from
+    /// the case key) when not set. The V-funnel's outflow depends on it (issue 12, stop 19:
+    /// series 1 at 20 mm empties at 6.26 s with 5 ms and has passed 12.3 of 22.3 kg at 20 s
+    /// with 2.5 ms; `concrete::vfunnel_outflow_converges_in_the_time_step`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_dt_s: Option<Real>,
 }
 
 /// What a case run gives back, on the output grid (every 0.1 s from the gate opening).
@@ -314,6 +320,7 @@ impl ConcreteCase {
             viscosity_operator: None,
             viscosity_preconditioner: None,
             jitter: None,
+            max_dt_s: None,
         }
     }
 
@@ -369,6 +376,9 @@ impl ConcreteCase {
         }
         if let Some(p) = self.viscosity_preconditioner {
             s.solver.viscosity_preconditioner = Some(p);
+        }
+        if let Some(dt) = self.max_dt_s {
+            s.solver.max_dt_s = Some(dt);
         }
         s.fluid.jitter = self.jitter;
         s.validate().map_err(CaseError::from)?;

@@ -42,6 +42,8 @@ pub struct CaseRequest {
     pub viscosity_operator: Option<ViscosityOperatorKind>,
     /// Preconditioner of the viscosity solve (default: the solver's).
     pub viscosity_preconditioner: Option<ViscosityPreconditionerKind>,
+    /// The time step's cap, s (default: the solver's).
+    pub max_dt_s: Option<Real>,
 }
 
 /// A request that does not describe a case; the message says which option is at fault.
@@ -198,6 +200,10 @@ impl CaseRequest {
         case.wall_slip = !self.no_wall_slip;
         case.viscosity_operator = self.viscosity_operator;
         case.viscosity_preconditioner = self.viscosity_preconditioner;
+        if let Some(dt) = self.max_dt_s {
+            crate::check::positive("--max-dt", dt).map_err(|e| bad(format!("{e} (s)")))?;
+        }
+        case.max_dt_s = self.max_dt_s;
         case.scene().map_err(|e| bad(format!("{test}: {e}")))?;
         Ok(case)
     }

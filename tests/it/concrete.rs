@@ -190,3 +190,45 @@ fn vfunnel_opens_at_rest_density_under_hydrostatic_pressure() {
     // Since the fix the unsettled fill measures 0.998 and 1.34 there; nothing is asserted of
     // it any more.
 }
+
+/// The outflow mass 1.5 s after the gate opens (series 1, restraint on, JSCE funnel, 20 mm)
+/// with the time step capped at `max_dt_s`, and the fill.
+fn vfunnel_mass_at_1_5_s(max_dt_s: f64) -> (f64, f64) {
+    let m = MixBook::shipped().get("series1").unwrap();
+    let mut t = TestSpec::preset("jsce").unwrap();
+    if let TestSpec::Vfunnel(v) = &mut t {
+        v.end_time_s = 1.5;
+    }
+    let mut case = ConcreteCase::new(t, m, true, 0.02);
+    case.max_dt_s = Some(max_dt_s);
+    let o = case.run(Hooks::default()).expect("V-funnel runs");
+    let k = o
+        .time_s
+        .iter()
+        .position(|&t| (t - 1.5).abs() < 1e-9)
+        .expect("a sample at 1.5 s");
+    (o.outflow_mass_kg[k], o.fill_mass_kg)
+}
+
+/// Same answer at any time step: halving the cap (5 -> 2.5 ms) moves the outflow mass at
+/// 1.5 s by at most 3 % of the fill, the issue's criterion for the mass under refinement in dx.
+#[test]
+#[ignore = "fails, issue 12 (stop 19): the V-funnel is not converged in the time step. Series 1, \
+            20 mm, restraint on: 4.62 kg out at 1.5 s with the 5 ms cap, 0.58 kg with 2.5 ms \
+            (fill 22.34 kg; at 3 s 10.2 against 1.6 kg); 5 ms empties at 6.26 s, 7.5 and 10 ms at 5.64 and 5.63 s, 2.5 and \
+            1.25 ms have passed only 12.3 and 8.2 kg at 20 s. At 10 mm the 2.5 ms run is about \
+            10 % slower than the 5 ms data (9.63 against 10.70 kg at 3 s). Smaller steps raise the \
+            DFSPH noise (its tolerances are per step: the at-rest velocity noise is 5x larger at \
+            1.25 ms, and dt-scaled tolerances bring it back) and the median viscosity then \
+            oscillates step to step, but with the noise removed the 1.25 ms flow still stops \
+            (36 % failed against 68 % at 5 ms at 0.2 s): the 5 ms flow is fluidised by the step \
+            itself. See the issue 12 notes"]
+fn vfunnel_outflow_converges_in_the_time_step() {
+    let (m5, fill) = vfunnel_mass_at_1_5_s(5e-3);
+    let (m25, _) = vfunnel_mass_at_1_5_s(2.5e-3);
+    eprintln!("outflow at 1.5 s: {m5:.3} kg (5 ms), {m25:.3} kg (2.5 ms), fill {fill:.3} kg");
+    assert!(
+        (m5 - m25).abs() <= 0.03 * fill,
+        "{m5:.3} kg (5 ms) against {m25:.3} kg (2.5 ms): more than 3 % of the {fill:.2} kg fill"
+    );
+}
