@@ -221,8 +221,12 @@ fn vfunnel_mass_at_1_5_s(max_dt_s: f64) -> (f64, f64) {
             DFSPH noise (its tolerances are per step: the at-rest velocity noise is 5x larger at \
             1.25 ms, and dt-scaled tolerances bring it back) and the median viscosity then \
             oscillates step to step, but with the noise removed the 1.25 ms flow still stops \
-            (36 % failed against 68 % at 5 ms at 0.2 s): the 5 ms flow is fluidised by the step \
-            itself. See the issue 12 notes"]
+            (36 % failed against 68 % at 5 ms at 0.2 s). Not the VGM: the mix as a Bingham fluid \
+            gives 6.66 kg out at 1 s with 5 ms and 0 with 1.25 ms at 20 mm (3.53 against 1.88 kg \
+            at 0.5 s at 10 mm), and no-slip walls let nothing out at either step; not the viscous \
+            operator (the Laplacian's runs show the same), nor the slip law's linearisation point \
+            (v^n, or three Picard passes a step: 6.33 / 6.04 kg with 5 ms, 0 with 1.25 ms). See \
+            the issue 12 notes"]
 fn vfunnel_outflow_converges_in_the_time_step() {
     let (m5, fill) = vfunnel_mass_at_1_5_s(5e-3);
     let (m25, _) = vfunnel_mass_at_1_5_s(2.5e-3);
