@@ -59,6 +59,11 @@ pub struct ConcreteArgs {
     /// converged in it at the default (README, "Convergence under refinement").
     #[arg(long)]
     pub max_dt: Option<f64>,
+    /// DFSPH's density solve without tension: only compressed particles enter it (as in
+    /// SPlisHSPlasH); the default lets interior particles pull. Without tension the V-funnel
+    /// converges in the time step (README, "Convergence under refinement").
+    #[arg(long)]
+    pub no_density_tension: bool,
 }
 
 impl ConcreteArgs {
@@ -80,6 +85,7 @@ impl ConcreteArgs {
             viscosity_operator: self.viscosity_operator,
             viscosity_preconditioner: self.viscosity_preconditioner,
             max_dt_s: self.max_dt,
+            no_density_tension: self.no_density_tension,
         }
     }
 }

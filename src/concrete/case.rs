@@ -127,6 +127,11 @@ pub struct ConcreteCase {
     /// with 2.5 ms; `concrete::vfunnel_outflow_converges_in_the_time_step`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_dt_s: Option<Real>,
+    /// Whether DFSPH's density solve lets interior particles carry tension (default: the
+    /// solver's, true; `sph::setup::DfsphParams::density_tension`); absent from the JSON (and
+    /// so from the case key) when not set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density_tension: Option<bool>,
 }
 
 /// What a case run gives back, on the output grid (every 0.1 s from the gate opening).
@@ -321,6 +326,7 @@ impl ConcreteCase {
             viscosity_preconditioner: None,
             jitter: None,
             max_dt_s: None,
+            density_tension: None,
         }
     }
 
@@ -379,6 +385,9 @@ impl ConcreteCase {
         }
         if let Some(dt) = self.max_dt_s {
             s.solver.max_dt_s = Some(dt);
+        }
+        if let Some(t) = self.density_tension {
+            s.solver.density_tension = Some(t);
         }
         s.fluid.jitter = self.jitter;
         s.validate().map_err(CaseError::from)?;

@@ -44,6 +44,8 @@ pub struct CaseRequest {
     pub viscosity_preconditioner: Option<ViscosityPreconditionerKind>,
     /// The time step's cap, s (default: the solver's).
     pub max_dt_s: Option<Real>,
+    /// DFSPH's density solve without tension (only compressed particles).
+    pub no_density_tension: bool,
 }
 
 /// A request that does not describe a case; the message says which option is at fault.
@@ -204,6 +206,9 @@ impl CaseRequest {
             crate::check::positive("--max-dt", dt).map_err(|e| bad(format!("{e} (s)")))?;
         }
         case.max_dt_s = self.max_dt_s;
+        if self.no_density_tension {
+            case.density_tension = Some(false);
+        }
         case.scene().map_err(|e| bad(format!("{test}: {e}")))?;
         Ok(case)
     }

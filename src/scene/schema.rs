@@ -246,6 +246,10 @@ pub struct SolverSpec {
     /// DFSPH: enable the divergence-free solver (default true).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub divergence_solver: Option<bool>,
+    /// DFSPH: whether interior particles may carry tension in the density solve (default
+    /// true; false: only compressed particles enter it, SPlisHSPlasH's rule).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density_tension: Option<bool>,
     /// DFSPH: minimum pressure iterations (default 2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_iterations: Option<usize>,

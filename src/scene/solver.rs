@@ -32,6 +32,7 @@ impl SceneSpec {
                 density_tolerance: s.density_tolerance.unwrap_or(dfsph.density_tolerance),
                 divergence_tolerance: s.divergence_tolerance.unwrap_or(dfsph.divergence_tolerance),
                 divergence_solver: s.divergence_solver.unwrap_or(dfsph.divergence_solver),
+                density_tension: s.density_tension.unwrap_or(dfsph.density_tension),
                 min_iterations: s.min_iterations.unwrap_or(dfsph.min_iterations),
                 max_iterations: s.max_iterations.unwrap_or(dfsph.max_iterations),
             }),
@@ -121,6 +122,7 @@ impl SceneSpec {
                 s.density_tolerance = Some(d.density_tolerance);
                 s.divergence_tolerance = Some(d.divergence_tolerance);
                 s.divergence_solver = Some(d.divergence_solver);
+                s.density_tension = Some(d.density_tension);
                 s.min_iterations = Some(d.min_iterations);
                 s.max_iterations = Some(d.max_iterations);
             }

@@ -192,8 +192,9 @@ fn vfunnel_opens_at_rest_density_under_hydrostatic_pressure() {
 }
 
 /// The outflow mass 1.5 s after the gate opens (series 1, restraint on, JSCE funnel, 20 mm)
-/// with the time step capped at `max_dt_s`, and the fill.
-fn vfunnel_mass_at_1_5_s(max_dt_s: f64) -> (f64, f64) {
+/// with the time step capped at `max_dt_s` (and DFSPH's `density_tension` as given, else the
+/// solver's), and the fill.
+fn vfunnel_mass_at_1_5_s(max_dt_s: f64, density_tension: Option<bool>) -> (f64, f64) {
     let m = MixBook::shipped().get("series1").unwrap();
     let mut t = TestSpec::preset("jsce").unwrap();
     if let TestSpec::Vfunnel(v) = &mut t {
@@ -201,6 +202,7 @@ fn vfunnel_mass_at_1_5_s(max_dt_s: f64) -> (f64, f64) {
     }
     let mut case = ConcreteCase::new(t, m, true, 0.02);
     case.max_dt_s = Some(max_dt_s);
+    case.density_tension = density_tension;
     let o = case.run(Hooks::default()).expect("V-funnel runs");
     let k = o
         .time_s
@@ -225,14 +227,37 @@ fn vfunnel_mass_at_1_5_s(max_dt_s: f64) -> (f64, f64) {
             gives 6.66 kg out at 1 s with 5 ms and 0 with 1.25 ms at 20 mm (3.53 against 1.88 kg \
             at 0.5 s at 10 mm), and no-slip walls let nothing out at either step; not the viscous \
             operator (the Laplacian's runs show the same), nor the slip law's linearisation point \
-            (v^n, or three Picard passes a step: 6.33 / 6.04 kg with 5 ms, 0 with 1.25 ms). See \
-            the issue 12 notes"]
+            (v^n, or three Picard passes a step: 6.33 / 6.04 kg with 5 ms, 0 with 1.25 ms). The \
+            cause is the density solve's tension (the next test): with density_tension = false \
+            it converges. See the issue 12 notes"]
 fn vfunnel_outflow_converges_in_the_time_step() {
-    let (m5, fill) = vfunnel_mass_at_1_5_s(5e-3);
-    let (m25, _) = vfunnel_mass_at_1_5_s(2.5e-3);
+    let (m5, fill) = vfunnel_mass_at_1_5_s(5e-3, None);
+    let (m25, _) = vfunnel_mass_at_1_5_s(2.5e-3, None);
     eprintln!("outflow at 1.5 s: {m5:.3} kg (5 ms), {m25:.3} kg (2.5 ms), fill {fill:.3} kg");
     assert!(
         (m5 - m25).abs() <= 0.03 * fill,
         "{m5:.3} kg (5 ms) against {m25:.3} kg (2.5 ms): more than 3 % of the {fill:.2} kg fill"
+    );
+}
+
+/// The same without tension in DFSPH's density solve (`density_tension = false`, only
+/// compressed particles enter it, SPlisHSPlasH's rule): the 5 and 2.5 ms steps agree within
+/// 3 % of the fill. Measured on 1f62058 + this option: 4.91 / 4.69 / 4.26 kg out at 1.5 s with
+/// 5 / 2.5 / 1.25 ms (with tension 4.62 / 0.58 kg at 5 / 2.5 ms, the test above). Before the
+/// switch the column's tension (-10.7 kPa at the outlet's face, +22.6 kPa above it, 0.3 s after
+/// opening, the mix as a Bingham fluid at 1.25 ms) held the plug in the funnel.
+#[test]
+fn vfunnel_outflow_converges_in_the_time_step_without_density_tension() {
+    let (m5, fill) = vfunnel_mass_at_1_5_s(5e-3, Some(false));
+    let (m25, _) = vfunnel_mass_at_1_5_s(2.5e-3, Some(false));
+    eprintln!("outflow at 1.5 s: {m5:.3} kg (5 ms), {m25:.3} kg (2.5 ms), fill {fill:.3} kg");
+    assert!(
+        (m5 - m25).abs() <= 0.03 * fill,
+        "{m5:.3} kg (5 ms) against {m25:.3} kg (2.5 ms): more than 3 % of the {fill:.2} kg fill"
+    );
+    // and it flows: more than a tenth of the fill is out at 1.5 s at both steps
+    assert!(
+        m5.min(m25) > 0.1 * fill,
+        "{m5:.3} / {m25:.3} kg of {fill:.2} kg"
     );
 }

@@ -213,14 +213,16 @@ impl Dfsph {
         }) / n.max(1) as Real
     }
 
-    /// The initial active set: a compressed particle, or any interior one (so the bulk may
-    /// also carry tension); never a free-surface particle that is not compressed.
+    /// The initial active set: a compressed particle, or (with `density_tension`, the
+    /// default) any interior one, so the bulk may also carry tension; never a free-surface
+    /// particle that is not compressed.
     fn initial_active(&mut self, kind: Kind, density: &[Real]) {
         let (res, f) = (&self.res, &self.factor);
+        let tension = self.params.density_tension;
         self.active.par_iter_mut().enumerate().for_each(|(i, a)| {
             *a = f[i] > 0.0
                 && match kind {
-                    Kind::Density => res[i] > 0.0 || density[i] >= SURFACE_DENSITY,
+                    Kind::Density => res[i] > 0.0 || (tension && density[i] >= SURFACE_DENSITY),
                     Kind::Divergence => density[i] >= SURFACE_DENSITY,
                 }
         });
