@@ -322,17 +322,13 @@ pub fn run(
     })?;
     // the answer: the fine simulation with the lowest misfit (its curve is the one drawn); at
     // one level the surrogate's own points are simulations at the fit's spacing too, and count
-    let candidates: Vec<LevelPoint> = if one_level {
-        c.level
-            .points
-            .iter()
-            .filter(|p| p.vertex == c.v)
-            .chain(&fpoints)
-            .cloned()
-            .collect()
-    } else {
-        fpoints.clone()
-    };
+    let grid: &[LevelPoint] = if one_level { &c.level.points } else { &[] };
+    let candidates: Vec<LevelPoint> = grid
+        .iter()
+        .filter(|p| p.vertex == c.v)
+        .chain(&fpoints)
+        .cloned()
+        .collect();
     let best = candidates
         .iter()
         .filter(|p| p.masses.is_some())

@@ -34,6 +34,9 @@ pub(super) struct Blocks {
     j: Vec<[u32; 4]>,
     /// offsets[l]..offsets[l + 1] are the blocks of the run's particle l.
     offsets: Vec<u32>,
+    /// The largest neighbour index of the run (checked once a particle against the velocity
+    /// array before the unchecked gathers).
+    max_j: u32,
 }
 
 impl Blocks {
@@ -42,6 +45,7 @@ impl Blocks {
         self.j.clear();
         self.offsets.clear();
         self.offsets.push(0);
+        self.max_j = 0;
     }
 
     /// Appends particle i's pairs (x_ij, j, k_ij), padded to a multiple of four.
@@ -57,6 +61,7 @@ impl Blocks {
                 b.k[l] = k[q] as f32;
                 bj[l] = j[q];
             }
+            self.max_j = self.max_j.max(bj.iter().copied().max().unwrap_or(i));
             self.blocks.push(b);
             self.j.push(bj);
         }
@@ -65,30 +70,26 @@ impl Blocks {
 
     /// The blocks of the run's particle l.
     #[inline(always)]
-    pub(super) fn of(&self, l: usize) -> (&[Block], &[[u32; 4]]) {
+    fn of(&self, l: usize) -> (&[Block], &[[u32; 4]]) {
         let r = self.offsets[l] as usize..self.offsets[l + 1] as usize;
         (&self.blocks[r.clone()], &self.j[r])
     }
-}
 
-/// acc + sum of the pair terms of `blocks` (one particle's, j in `js`) at velocities `v`,
-/// v_i = `vi`, in the lane order of the module doc.
-#[inline(always)]
-pub(super) fn add_pairs(
-    acc: Vec3,
-    v: &[Vec3],
-    vi: Vec3,
-    blocks: &[Block],
-    js: &[[u32; 4]],
-) -> Vec3 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: AVX2 is present (checked above); `avx2` checks the indices.
-            return unsafe { avx2(acc, v, vi, blocks, js) };
+    /// acc + the pair terms of the run's particle l at velocities `v`, v_i = `vi`, in the
+    /// lane order of the module doc.
+    #[inline(always)]
+    pub(super) fn add_pairs(&self, l: usize, acc: Vec3, v: &[Vec3], vi: Vec3) -> Vec3 {
+        let (blocks, js) = self.of(l);
+        #[cfg(target_arch = "x86_64")]
+        {
+            // the gathers read v[j] unchecked: every j of the run must index v
+            if (self.max_j as usize) < v.len() && std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: AVX2 is present and every index is in bounds (checked above).
+                return unsafe { avx2(acc, v, vi, blocks, js) };
+            }
         }
+        scalar(acc, v, vi, blocks, js)
     }
-    scalar(acc, v, vi, blocks, js)
 }
 
 /// The lane order, one pair at a time.
@@ -106,15 +107,12 @@ pub(super) fn scalar(acc: Vec3, v: &[Vec3], vi: Vec3, blocks: &[Block], js: &[[u
 /// The lane order, four pairs at a time.
 ///
 /// # Safety
-/// The CPU must have AVX2.
+/// The CPU must have AVX2, and every index in `js` must be below `v.len()`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn avx2(acc: Vec3, v: &[Vec3], vi: Vec3, blocks: &[Block], js: &[[u32; 4]]) -> Vec3 {
     use std::arch::x86_64::*;
-    assert_eq!(blocks.len(), js.len());
-    // a gather reads v[j] unchecked: a bad index must not read out of bounds
-    let n = v.len() as u32;
-    assert!(js.iter().all(|j| j.iter().all(|&j| j < n)));
+    debug_assert!(blocks.len() == js.len());
     // Vec3 is repr(transparent) over [Real; 3]: component c of element e at 3 e + c
     let vp = v.as_ptr() as *const f64;
     let three = _mm_set1_epi32(3);
@@ -190,7 +188,7 @@ mod tests {
             assert_eq!(b.len(), n.div_ceil(4));
             let acc = Vec3::new(1.5, -2.0, 0.25);
             let a = scalar(acc, &v, v[5], b, js);
-            let c = add_pairs(acc, &v, v[5], b, js);
+            let c = bl.add_pairs(n, acc, &v, v[5]);
             assert_eq!(a.0.map(Real::to_bits), c.0.map(Real::to_bits), "n = {n}");
             let mut plain = acc;
             for q in 0..n {

@@ -14,7 +14,7 @@
 //! [Akinci2012] volumes) add 2 k_ib x_ib (x_ib . v_i), mu_b = boundary_factor * mu_i (mirror velocity, below).
 //! The initial guess is warm-started with last step's correction v - v* [Weiler2018, Sec. 4.3].
 
-use super::lanes::{self, Blocks};
+use super::lanes::Blocks;
 use super::{apply_rows, block_inverse, LaplacianCoefficients, ViscousSystem};
 use crate::sph::coarse::Coarse;
 use crate::sph::linsolve::LinearSystem;
@@ -235,8 +235,7 @@ impl LinearSystem<Vec3> for Operator<'_> {
         let (sys, blocks, wall) = (self.sys, self.blocks, self.wall);
         let m = sys.mass;
         apply_rows(sys.hood.fluid, x, out, |i, p| {
-            let (b, js) = blocks[p.chunk].of(i % CHUNK);
-            lanes::add_pairs(x[i] * m, x, x[i], b, js) + wall[i].mul_vec(x[i])
+            blocks[p.chunk].add_pairs(i % CHUNK, x[i] * m, x, x[i]) + wall[i].mul_vec(x[i])
         })
     }
     fn precondition(&self, i: usize, r: Vec3) -> Vec3 {
