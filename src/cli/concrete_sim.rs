@@ -59,11 +59,12 @@ pub struct ConcreteArgs {
     /// converged in it at the default (README, "Convergence under refinement").
     #[arg(long)]
     pub max_dt: Option<f64>,
-    /// DFSPH's density solve without tension: only compressed particles enter it (as in
-    /// SPlisHSPlasH); the default lets interior particles pull. Without tension the V-funnel
-    /// converges in the time step (README, "Convergence under refinement").
+    /// DFSPH's density solve with tension: interior particles may pull (calib's rule before
+    /// stop 20). The default lets only compressed particles in, as SPlisHSPlasH does; with
+    /// tension the V-funnel is not converged in the time step (README, "Convergence under
+    /// refinement").
     #[arg(long)]
-    pub no_density_tension: bool,
+    pub density_tension: bool,
 }
 
 impl ConcreteArgs {
@@ -85,7 +86,7 @@ impl ConcreteArgs {
             viscosity_operator: self.viscosity_operator,
             viscosity_preconditioner: self.viscosity_preconditioner,
             max_dt_s: self.max_dt,
-            no_density_tension: self.no_density_tension,
+            density_tension: self.density_tension,
         }
     }
 }

@@ -128,7 +128,7 @@ pub struct ConcreteCase {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_dt_s: Option<Real>,
     /// Whether DFSPH's density solve lets interior particles carry tension (default: the
-    /// solver's, true; `sph::setup::DfsphParams::density_tension`); absent from the JSON (and
+    /// solver's, false; `sph::setup::DfsphParams::density_tension`); absent from the JSON (and
     /// so from the case key) when not set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_tension: Option<bool>,

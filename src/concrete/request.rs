@@ -44,8 +44,9 @@ pub struct CaseRequest {
     pub viscosity_preconditioner: Option<ViscosityPreconditionerKind>,
     /// The time step's cap, s (default: the solver's).
     pub max_dt_s: Option<Real>,
-    /// DFSPH's density solve without tension (only compressed particles).
-    pub no_density_tension: bool,
+    /// DFSPH's density solve with tension (interior particles may pull: the rule of stops
+    /// 1-19, not converged in the time step in the V-funnel).
+    pub density_tension: bool,
 }
 
 /// A request that does not describe a case; the message says which option is at fault.
@@ -206,8 +207,8 @@ impl CaseRequest {
             crate::check::positive("--max-dt", dt).map_err(|e| bad(format!("{e} (s)")))?;
         }
         case.max_dt_s = self.max_dt_s;
-        if self.no_density_tension {
-            case.density_tension = Some(false);
+        if self.density_tension {
+            case.density_tension = Some(true);
         }
         case.scene().map_err(|e| bad(format!("{test}: {e}")))?;
         Ok(case)

@@ -247,7 +247,8 @@ pub struct SolverSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub divergence_solver: Option<bool>,
     /// DFSPH: whether interior particles may carry tension in the density solve (default
-    /// true; false: only compressed particles enter it, SPlisHSPlasH's rule).
+    /// false since stop 20: only compressed particles enter it, SPlisHSPlasH's rule; true is
+    /// the rule of stops 1-19).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_tension: Option<bool>,
     /// DFSPH: minimum pressure iterations (default 2).

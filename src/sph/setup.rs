@@ -108,10 +108,11 @@ pub struct DfsphParams {
     /// Enable the divergence-free solver (default true).
     pub divergence_solver: bool,
     /// Whether the density solve lets interior particles (normalised density >= 0.95) carry
-    /// tension (default true, calib's rule since stop 1); false: only compressed particles
-    /// enter it, as SPlisHSPlasH's DFSPH takes max(rho_adv / rho_0 - 1, 0). Issue 12, stop 19:
-    /// with tension the V-funnel's outflow is not converged in the time step (series 1,
-    /// 20 mm, 4.62 / 0.58 kg out at 1.5 s with 5 / 2.5 ms), without it it is (4.91 / 4.69 /
+    /// tension. Default false (since stop 20): only compressed particles enter it, as
+    /// SPlisHSPlasH's DFSPH takes max(rho_adv / rho_0 - 1, 0). true is calib's rule of stops
+    /// 1-19, kept for comparison. Issue 12, stop 19: with tension the V-funnel's outflow is
+    /// not converged in the time step (series 1, 20 mm, 4.62 / 0.58 kg out at 1.5 s with
+    /// 5 / 2.5 ms: the bulk's tension holds the plug), without it it is (4.91 / 4.69 /
     /// 4.26 kg with 5 / 2.5 / 1.25 ms).
     pub density_tension: bool,
     pub min_iterations: usize,
@@ -124,7 +125,7 @@ impl Default for DfsphParams {
             density_tolerance: 5e-4,
             divergence_tolerance: 1e-3,
             divergence_solver: true,
-            density_tension: true,
+            density_tension: false,
             min_iterations: 2,
             max_iterations: 100,
         }
