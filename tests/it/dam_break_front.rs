@@ -153,7 +153,7 @@ fn water_dam_break_leaves_no_fluid_behind_a_wall() {
 }
 
 #[test]
-#[ignore = "fails, issue 12: the front leads the experiment by +6.5 to +15.2 % over T = 0.84-3.33 (worst +15.2 % at T = 1.19, dx = a/16; finer, a/24: +17 %), -2.0 % at T = 0.41; the same with the corrected strain rate and wall projection"]
+#[ignore = "fails, issue 12: the front leads the experiment by +7.4 to +15.9 % over T = 0.84-3.33 (worst +15.9 % at T = 1.19, dx = a/16, stop 20's density solve without tension; with tension +15.2 %; finer, a/24: +17 %), -2.0 % at T = 0.41; the same with the corrected strain rate and wall projection"]
 fn dam_break_front_follows_martin_moyce() {
     let (worst, _) = front_error(A / 16.0, "");
     assert!(
