@@ -112,8 +112,9 @@ pub struct DfsphParams {
     /// SPlisHSPlasH's DFSPH takes max(rho_adv / rho_0 - 1, 0). true is calib's rule of stops
     /// 1-19, kept for comparison. Issue 12, stop 19: with tension the V-funnel's outflow is
     /// not converged in the time step (series 1, 20 mm, 4.62 / 0.58 kg out at 1.5 s with
-    /// 5 / 2.5 ms: the bulk's tension holds the plug), without it it is (4.91 / 4.69 /
-    /// 4.26 kg with 5 / 2.5 / 1.25 ms).
+    /// 5 / 2.5 ms: the bulk's tension holds the plug), without it the early outflow is
+    /// (4.91 / 4.69 / 4.26 kg with 5 / 2.5 / 1.25 ms); the outflow time still is not (stop 20:
+    /// series 1 at 20 mm empties at 6.29 s with 5 ms, 7.06 s with 2.5 ms; README).
     pub density_tension: bool,
     pub min_iterations: usize,
     pub max_iterations: usize,

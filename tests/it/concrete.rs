@@ -228,7 +228,9 @@ fn vfunnel_mass_at_1_5_s(max_dt_s: f64, density_tension: Option<bool>) -> (f64, 
 /// and the funnel flows (more than a tenth of the fill out at both steps). At the solver's
 /// default, DFSPH's density solve without tension (only compressed particles enter it,
 /// SPlisHSPlasH's rule; the default since stop 20). Measured on 1f62058 with the option:
-/// 4.91 / 4.69 / 4.26 kg out at 1.5 s with 5 / 2.5 / 1.25 ms.
+/// 4.91 / 4.69 / 4.26 kg out at 1.5 s with 5 / 2.5 / 1.25 ms. The outflow time is not
+/// converged in dt at 5 ms (stop 20: series 1 at 20 mm 6.29 s with 5 ms, 7.06 s with 2.5 ms;
+/// README, "The outflow time is not converged"): this test bounds the early outflow only.
 #[test]
 fn vfunnel_outflow_converges_in_the_time_step() {
     let (m5, fill) = vfunnel_mass_at_1_5_s(5e-3, None);
