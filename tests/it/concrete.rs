@@ -233,13 +233,7 @@ fn vfunnel_mass_at_1_5_s(max_dt_s: f64, density_tension: Option<bool>) -> (f64, 
 /// README, "The outflow time is not converged"): this test bounds the early outflow only.
 #[test]
 fn vfunnel_outflow_converges_in_the_time_step() {
-    let (m5, fill) = vfunnel_mass_at_1_5_s(5e-3, None);
-    let (m25, _) = vfunnel_mass_at_1_5_s(2.5e-3, None);
-    eprintln!("outflow at 1.5 s: {m5:.3} kg (5 ms), {m25:.3} kg (2.5 ms), fill {fill:.3} kg");
-    assert!(
-        (m5 - m25).abs() <= 0.03 * fill,
-        "{m5:.3} kg (5 ms) against {m25:.3} kg (2.5 ms): more than 3 % of the {fill:.2} kg fill"
-    );
+    let (m5, m25, fill) = assert_5_and_2_5_ms_agree(None);
     assert!(
         m5.min(m25) > 0.1 * fill,
         "{m5:.3} / {m25:.3} kg of {fill:.2} kg"
@@ -259,11 +253,18 @@ fn vfunnel_outflow_converges_in_the_time_step() {
             tension (-10.7 kPa at the outlet's face, +22.6 kPa above it, 0.3 s after opening, \
             Bingham at 1.25 ms) holds the plug. See the issue 12 notes"]
 fn vfunnel_outflow_with_density_tension_is_not_converged_in_the_time_step() {
-    let (m5, fill) = vfunnel_mass_at_1_5_s(5e-3, Some(true));
-    let (m25, _) = vfunnel_mass_at_1_5_s(2.5e-3, Some(true));
+    assert_5_and_2_5_ms_agree(Some(true));
+}
+
+/// The outflow at 1.5 s with the 5 and 2.5 ms caps (DFSPH's `density_tension` as given)
+/// within 3 % of the fill of each other; returns (5 ms, 2.5 ms, fill) masses.
+fn assert_5_and_2_5_ms_agree(density_tension: Option<bool>) -> (f64, f64, f64) {
+    let (m5, fill) = vfunnel_mass_at_1_5_s(5e-3, density_tension);
+    let (m25, _) = vfunnel_mass_at_1_5_s(2.5e-3, density_tension);
     eprintln!("outflow at 1.5 s: {m5:.3} kg (5 ms), {m25:.3} kg (2.5 ms), fill {fill:.3} kg");
     assert!(
         (m5 - m25).abs() <= 0.03 * fill,
         "{m5:.3} kg (5 ms) against {m25:.3} kg (2.5 ms): more than 3 % of the {fill:.2} kg fill"
     );
+    (m5, m25, fill)
 }
