@@ -251,6 +251,10 @@ pub struct SolverSpec {
     /// the rule of stops 1-19).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_tension: Option<bool>,
+    /// DFSPH: whether the divergence-free solve also corrects expansion, so that the bulk may
+    /// carry tension (default true; false: only compressing particles, SPlisHSPlasH's rule).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub divergence_tension: Option<bool>,
     /// DFSPH: minimum pressure iterations (default 2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_iterations: Option<usize>,

@@ -33,6 +33,7 @@ impl SceneSpec {
                 divergence_tolerance: s.divergence_tolerance.unwrap_or(dfsph.divergence_tolerance),
                 divergence_solver: s.divergence_solver.unwrap_or(dfsph.divergence_solver),
                 density_tension: s.density_tension.unwrap_or(dfsph.density_tension),
+                divergence_tension: s.divergence_tension.unwrap_or(dfsph.divergence_tension),
                 min_iterations: s.min_iterations.unwrap_or(dfsph.min_iterations),
                 max_iterations: s.max_iterations.unwrap_or(dfsph.max_iterations),
             }),
@@ -123,6 +124,7 @@ impl SceneSpec {
                 s.divergence_tolerance = Some(d.divergence_tolerance);
                 s.divergence_solver = Some(d.divergence_solver);
                 s.density_tension = Some(d.density_tension);
+                s.divergence_tension = Some(d.divergence_tension);
                 s.min_iterations = Some(d.min_iterations);
                 s.max_iterations = Some(d.max_iterations);
             }

@@ -116,6 +116,16 @@ pub struct DfsphParams {
     /// (4.91 / 4.69 / 4.26 kg with 5 / 2.5 / 1.25 ms); the outflow time still is not (stop 20:
     /// series 1 at 20 mm empties at 6.29 s with 5 ms, 7.06 s with 2.5 ms; README).
     pub density_tension: bool,
+    /// Whether the divergence-free solve also corrects expansion (interior particles whose
+    /// density would fall), so that the bulk may carry tension. Default true (calib's rule).
+    /// false: only compressing particles enter it, as SPlisHSPlasH's DFSPH takes
+    /// max(drho/dt, 0). Issue 12, stop 21: the tension is a per-step brake on spreading and
+    /// sliding flows (each step removes the expansion whatever dt is), so the answer moves
+    /// with dt: a free-slip block sliding down a plane (tests/it/time_step.rs) reaches
+    /// 1.053 / 0.822 m at 0.6 s with 5 / 1.25 ms, 1.108 / 1.095 m without the tension. Not the
+    /// default yet: without it the V-funnel's settling throws a free-surface particle out of
+    /// the domain at 2.5 ms (series 1, 20 mm).
+    pub divergence_tension: bool,
     pub min_iterations: usize,
     pub max_iterations: usize,
 }
@@ -127,6 +137,7 @@ impl Default for DfsphParams {
             divergence_tolerance: 1e-3,
             divergence_solver: true,
             density_tension: false,
+            divergence_tension: true,
             min_iterations: 2,
             max_iterations: 100,
         }

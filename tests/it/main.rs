@@ -12,6 +12,7 @@ mod dam_break_front;
 mod determinism;
 mod ensemble;
 mod fit;
+mod free_slip_slide;
 mod hydrostatic;
 mod outlet;
 mod poiseuille;

@@ -219,11 +219,13 @@ impl Dfsph {
     fn initial_active(&mut self, kind: Kind, density: &[Real]) {
         let (res, f) = (&self.res, &self.factor);
         let tension = self.params.density_tension;
+        let dtension = self.params.divergence_tension;
         self.active.par_iter_mut().enumerate().for_each(|(i, a)| {
             *a = f[i] > 0.0
                 && match kind {
                     Kind::Density => res[i] > 0.0 || (tension && density[i] >= SURFACE_DENSITY),
-                    Kind::Divergence => density[i] >= SURFACE_DENSITY,
+                    // without `divergence_tension` only a compressing particle (SPlisHSPlasH)
+                    Kind::Divergence => density[i] >= SURFACE_DENSITY && (dtension || res[i] > 0.0),
                 }
         });
     }

@@ -1,0 +1,130 @@
+//! A block sliding on a free-slip floor (issue 12, stop 21): the time step must not brake it.
+//!
+//! A 0.2 m cube of a viscous Newtonian fluid (480 Pa s, the V-funnel's plastic viscosity) rests
+//! on a plane floor under gravity tilted by alpha (tan alpha = 0.5), the floor and side walls
+//! free-slip (wall_slip with zero yield stress and zero slip viscosity), the block clear of the
+//! back wall. No tangential force acts on the block from outside, so by Newton's second law
+//! its centre of mass moves along the floor by exactly g sin(alpha) t^2 / 2 whatever it does
+//! inside (it also spreads). Any excess brake is a discretisation artefact.
+//!
+//! Measured at 20 mm, 0.5 s (this file, `--include-ignored --nocapture`), centre of mass over
+//! Newton's at dt = 5 / 1.25 ms:
+//! - block clear of the back wall, default solve: 1.006 / 0.998 (spread 0.098 / 0.097 m);
+//! - block leaving the back wall, divergence solve with tension (calib's default): 0.936 /
+//!   0.599: the wall holds the fluid leaving it, since each step the divergence solve undoes
+//!   the expansion between the wall and the fluid moving away from it, whatever dt is, so the
+//!   hold grows with the number of steps;
+//! - the same without the tension (`divergence_tension = false`, SPlisHSPlasH's rule): 1.022 /
+//!   1.012 (the wall's initial push makes it a little more than Newton's).
+//! In the V-funnel the material moves away from the inclined walls as it descends: the same
+//! hold is why its outflow time moves with dt (series 1, 20 mm, restraint off: 6.13 / 6.75 /
+//! 7.09 / 7.43 s at 5 / 2.5 / 1.25 / 0.625 ms).
+
+use super::*;
+
+const SIN_A: Real = 0.447214;
+const G: Real = 9.81;
+
+fn slide(max_dt: Real, divergence_tension: bool, x0: Real) -> String {
+    format!(
+        r#"
+name = "free_slip_slide"
+dx_m = 0.02
+end_time_s = 0.5
+output_interval_s = 0.5
+gravity_m_s2 = [{gx}, 0.0, {gz}]
+[fluid]
+density_kg_m3 = 2322.3
+[rheology]
+model = "newtonian"
+viscosity_pa_s = 480.0
+[wall_slip]
+yield_stress_pa = 0.0
+viscosity_pa_s_per_m = 0.0
+[solver]
+max_dt_s = {max_dt}
+divergence_tension = {divergence_tension}
+[[solid]]
+name = "tank"
+kind = "box"
+min_m = [0.0, 0.0, 0.0]
+max_m = [1.4, 0.1, 0.5]
+open_faces = ["+z"]
+[[fluid_block]]
+min_m = [{x0}, 0.0, 0.0]
+max_m = [{x1}, 0.1, 0.2]
+"#,
+        gx = G * SIN_A,
+        gz = -G * (1.0 - SIN_A * SIN_A).sqrt(),
+        x1 = x0 + 0.2,
+    )
+}
+
+/// After the run: the centre of mass's displacement along the floor over g sin(alpha) t^2 / 2,
+/// and the block's spread, the standard deviation of x about it, m.
+fn slide_of(max_dt: Real, divergence_tension: bool, x0: Real) -> (Real, Real) {
+    let spec = scene_of(&slide(max_dt, divergence_tension, x0));
+    let mut w = world_of(&spec);
+    let moments = |w: &World| {
+        let n = w.fluid.len() as Real;
+        let m = w.fluid.x.iter().map(|x| x[0]).sum::<Real>() / n;
+        let v = w.fluid.x.iter().map(|x| (x[0] - m).powi(2)).sum::<Real>() / n;
+        (m, v.sqrt())
+    };
+    let (x0, _) = moments(&w);
+    w.run(
+        spec.end_time_s,
+        spec.output_interval_s,
+        &mut |_, _| {},
+        &mut |_, _| {},
+    )
+    .expect("slide runs");
+    let t = spec.end_time_s;
+    let (x1, sd) = moments(&w);
+    ((x1 - x0) / (0.5 * G * SIN_A * t * t), sd)
+}
+
+/// The block from `x0` at 5 and 1.25 ms: the centre of mass and the spread the same within
+/// 2 %, and (with `newton`, for a block clear of the back wall) the centre of mass Newton's
+/// within 3 %.
+fn assert_converged(divergence_tension: bool, x0: Real, newton: bool) {
+    let (c5, s5) = slide_of(5e-3, divergence_tension, x0);
+    let (c125, s125) = slide_of(1.25e-3, divergence_tension, x0);
+    eprintln!(
+        "divergence tension {divergence_tension}, block from x = {x0} m: centre of mass / (g sin a t^2/2) = {c5:.4} \
+         (5 ms), {c125:.4} (1.25 ms); spread {s5:.4} / {s125:.4} m"
+    );
+    if newton {
+        for c in [c5, c125] {
+            assert!((c - 1.0).abs() < 0.03, "centre of mass at {c} of Newton's");
+        }
+    }
+    assert!(
+        (c5 / c125 - 1.0).abs() < 0.02,
+        "centre of mass {c5} with 5 ms, {c125} with 1.25 ms (of Newton's)"
+    );
+    assert!(
+        (s5 / s125 - 1.0).abs() < 0.02,
+        "spread {s5} m with 5 ms, {s125} m with 1.25 ms"
+    );
+}
+
+#[test]
+fn free_slip_slide_follows_newton_at_any_dt() {
+    assert_converged(true, 0.1, true);
+}
+
+/// The block starts against the back wall and leaves it.
+#[test]
+fn free_slip_slide_leaving_a_wall_without_divergence_tension_converges_in_dt() {
+    assert_converged(false, 0.0, false);
+}
+
+/// The same with the default divergence solve with tension: the wall holds the fluid leaving
+/// it, a little more at every step, so the answer moves with dt (the record of why issue
+/// 12's V-funnel outflow time is not converged in dt).
+#[test]
+#[ignore = "with the divergence solve's tension a wall holds the fluid leaving it, per step (issue 12, stop 21)"]
+fn free_slip_slide_leaving_a_wall_with_divergence_tension_converges_in_dt() {
+    assert_converged(true, 0.0, false);
+}
