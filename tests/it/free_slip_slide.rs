@@ -16,6 +16,7 @@
 //!   hold grows with the number of steps;
 //! - the same without the tension (`divergence_tension = false`, SPlisHSPlasH's rule): 1.022 /
 //!   1.012 (the wall's initial push makes it a little more than Newton's).
+//!
 //! In the V-funnel the material moves away from the inclined walls as it descends: the same
 //! hold is why its outflow time moves with dt (series 1, 20 mm, restraint off: 6.13 / 6.75 /
 //! 7.09 / 7.43 s at 5 / 2.5 / 1.25 / 0.625 ms).
