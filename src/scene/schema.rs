@@ -255,6 +255,14 @@ pub struct SolverSpec {
     /// carry tension (default true; false: only compressing particles, SPlisHSPlasH's rule).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub divergence_tension: Option<bool>,
+    /// DFSPH: with `divergence_tension = false`, the simulated time (s) until which the
+    /// divergence solve keeps its tension all the same (e.g. 0.0: through a settling phase).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub divergence_tension_until_s: Option<Real>,
+    /// DFSPH: project each boundary particle's term in the pressure systems onto its wall's
+    /// normal, so that the dummy particles' corrugation does not act as a friction.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_normal_projection: Option<bool>,
     /// DFSPH: minimum pressure iterations (default 2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_iterations: Option<usize>,

@@ -34,6 +34,12 @@ impl SceneSpec {
                 divergence_solver: s.divergence_solver.unwrap_or(dfsph.divergence_solver),
                 density_tension: s.density_tension.unwrap_or(dfsph.density_tension),
                 divergence_tension: s.divergence_tension.unwrap_or(dfsph.divergence_tension),
+                divergence_tension_until_s: s
+                    .divergence_tension_until_s
+                    .or(dfsph.divergence_tension_until_s),
+                wall_normal_projection: s
+                    .wall_normal_projection
+                    .unwrap_or(dfsph.wall_normal_projection),
                 min_iterations: s.min_iterations.unwrap_or(dfsph.min_iterations),
                 max_iterations: s.max_iterations.unwrap_or(dfsph.max_iterations),
             }),
@@ -125,6 +131,8 @@ impl SceneSpec {
                 s.divergence_solver = Some(d.divergence_solver);
                 s.density_tension = Some(d.density_tension);
                 s.divergence_tension = Some(d.divergence_tension);
+                s.divergence_tension_until_s = d.divergence_tension_until_s;
+                s.wall_normal_projection = Some(d.wall_normal_projection);
                 s.min_iterations = Some(d.min_iterations);
                 s.max_iterations = Some(d.max_iterations);
             }

@@ -286,6 +286,9 @@ pub struct Hood<'a> {
     pub boundary: &'a PairList,
     /// Boundary particle volumes V_b, m^3 [Akinci2012].
     pub boundary_volume: &'a [Real],
+    /// Unit normal of the wall surface each boundary particle stands behind, into the fluid
+    /// (zero where unknown); empty without the scene's distance field.
+    pub boundary_normal: &'a [Vec3],
 }
 
 impl PairChunk {

@@ -126,6 +126,20 @@ pub struct DfsphParams {
     /// default yet: without it the V-funnel's settling throws a free-surface particle out of
     /// the domain at 2.5 ms (series 1, 20 mm).
     pub divergence_tension: bool,
+    /// With `divergence_tension` false: the simulated time (s) until which the divergence
+    /// solve keeps its tension all the same (a settling phase's: it damps the kicks with which
+    /// the density solve corrects the initial lattice, which without the tension persist and
+    /// throw free-surface particles out; series 1 V-funnel, 20 mm, 2.5 ms). None: never.
+    pub divergence_tension_until_s: Option<Real>,
+    /// Whether each boundary particle's term in the pressure systems (B and B^T) is projected
+    /// onto the normal of the wall surface it stands behind, V_b (gradW_ib . n_b) n_b. A plane
+    /// of dummy particles is a corrugated surface to the kernel: its sum_b V_b gradW_ib has a
+    /// tangential part that oscillates as a particle slides along it, and every solve takes the
+    /// velocity component along it out, a friction at every step (issue 12, stop 21: a column
+    /// falling in a free-slip channel reached 0.75 g t at 0.2 s, and the V-funnel's outflow
+    /// moved with dt). Needs the scene's distance field (without one: unprojected). Default
+    /// true since stop 21; false is the rule of stops 1-20.
+    pub wall_normal_projection: bool,
     pub min_iterations: usize,
     pub max_iterations: usize,
 }
@@ -138,6 +152,8 @@ impl Default for DfsphParams {
             divergence_solver: true,
             density_tension: false,
             divergence_tension: true,
+            divergence_tension_until_s: None,
+            wall_normal_projection: true,
             min_iterations: 2,
             max_iterations: 100,
         }

@@ -91,6 +91,8 @@ pub struct World {
     /// Depth of each boundary particle behind the wall surface, m (from the scene's distance
     /// field; empty without one).
     boundary_depth: Vec<Real>,
+    /// Wall normal of each boundary particle (into the fluid), from the distance field.
+    boundary_normal: Vec<Vec3>,
     // state
     pub fluid: Fluid,
     time: Real,
@@ -128,6 +130,7 @@ macro_rules! hood {
             fluid: &$w.fluid_pairs,
             boundary: &$w.boundary_pairs,
             boundary_volume: &$w.boundary.volume,
+            boundary_normal: &$w.boundary_normal,
         }
     };
 }
@@ -143,6 +146,7 @@ macro_rules! stage {
             mass: $w.mass,
             rest_density: $w.rest_density,
             smoothing_length: $w.kernel.smoothing_length(),
+            time: $w.time,
         }
     };
 }
@@ -222,6 +226,7 @@ impl World {
             all_boundary_solid: setup.boundary_solid,
             boundary,
             boundary_depth: Vec::new(),
+            boundary_normal: Vec::new(),
             fluid,
             cells: CellIndex::default(),
             fluid_pairs: PairList::default(),

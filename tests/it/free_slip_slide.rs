@@ -7,19 +7,20 @@
 //! its centre of mass moves along the floor by exactly g sin(alpha) t^2 / 2 whatever it does
 //! inside (it also spreads). Any excess brake is a discretisation artefact.
 //!
-//! Measured at 20 mm, 0.5 s (this file, `--include-ignored --nocapture`), centre of mass over
-//! Newton's at dt = 5 / 1.25 ms:
-//! - block clear of the back wall, default solve: 1.006 / 0.998 (spread 0.098 / 0.097 m);
-//! - block leaving the back wall, divergence solve with tension (calib's default): 0.936 /
-//!   0.599: the wall holds the fluid leaving it, since each step the divergence solve undoes
+//! Measured at 20 mm, 0.5 s (this file, `--include-ignored --nocapture`; stop 21, with the
+//! default wall-normal projection), centre of mass over Newton's at dt = 5 / 1.25 ms:
+//! - block clear of the back wall, default solve: 1.009 / 1.003 (spread 0.098 / 0.097 m);
+//! - block leaving the back wall, divergence solve with tension (calib's default): 0.934 /
+//!   0.589: the wall holds the fluid leaving it, since each step the divergence solve undoes
 //!   the expansion between the wall and the fluid moving away from it, whatever dt is, so the
 //!   hold grows with the number of steps;
-//! - the same without the tension (`divergence_tension = false`, SPlisHSPlasH's rule): 1.022 /
-//!   1.012 (the wall's initial push makes it a little more than Newton's).
+//! - the same without the tension (`divergence_tension = false`, SPlisHSPlasH's rule): 1.025 /
+//!   1.017 (the wall's initial push makes it a little more than Newton's).
 //!
-//! In the V-funnel the material moves away from the inclined walls as it descends: the same
-//! hold is why its outflow time moves with dt (series 1, 20 mm, restraint off: 6.13 / 6.75 /
-//! 7.09 / 7.43 s at 5 / 2.5 / 1.25 / 0.625 ms).
+//! In the V-funnel, though, the tension is not what moves the outflow time with dt: without it
+//! after the settling (`divergence_tension_until_s = 0`) series 1 (20 mm, restraint off)
+//! empties at 6.13 / 6.80 / 7.10 s at 5 / 2.5 / 1.25 ms, as with it (6.13 / 6.75 / 7.09).
+//! The free-slip channel below is what moved it: see `free_slip_channel_column_falls_freely`.
 
 use super::*;
 
@@ -128,4 +129,79 @@ fn free_slip_slide_leaving_a_wall_without_divergence_tension_converges_in_dt() {
 #[ignore = "with the divergence solve's tension a wall holds the fluid leaving it, per step (issue 12, stop 21)"]
 fn free_slip_slide_leaving_a_wall_with_divergence_tension_converges_in_dt() {
     assert_converged(true, 0.0, false);
+}
+
+/// A column of the same fluid in a vertical free-slip channel, periodic in z, 65 x 75 mm (the
+/// V-funnel's outlet) at 20 mm: nothing holds it, so it falls freely, v = g t.
+fn channel(max_dt: Real, projection: bool) -> String {
+    format!(
+        r#"
+name = "free_slip_channel"
+dx_m = 0.02
+end_time_s = 0.2
+output_interval_s = 0.2
+[fluid]
+density_kg_m3 = 2322.3
+[rheology]
+model = "newtonian"
+viscosity_pa_s = 480.0
+[wall_slip]
+yield_stress_pa = 0.0
+viscosity_pa_s_per_m = 0.0
+[solver]
+max_dt_s = {max_dt}
+wall_normal_projection = {projection}
+[domain]
+min_m = [-0.1, -0.1, 0.0]
+max_m = [0.165, 0.175, 0.4]
+periodic = ["z"]
+[[solid]]
+name = "channel"
+kind = "box"
+min_m = [0.0, 0.0, 0.0]
+max_m = [0.065, 0.075, 0.4]
+open_faces = ["+z", "-z"]
+[[fluid_block]]
+min_m = [0.0, 0.0, 0.0]
+max_m = [0.065, 0.075, 0.4]
+"#
+    )
+}
+
+/// The column's mean downward speed after 0.2 s over g t.
+fn fall_ratio(max_dt: Real, projection: bool) -> Real {
+    let spec = scene_of(&channel(max_dt, projection));
+    let mut w = world_of(&spec);
+    w.run(
+        spec.end_time_s,
+        spec.output_interval_s,
+        &mut |_, _| {},
+        &mut |_, _| {},
+    )
+    .expect("channel runs");
+    let vz = w.fluid.v.iter().map(|v| v[2]).sum::<Real>() / w.fluid.len() as Real;
+    -vz / (G * spec.end_time_s)
+}
+
+/// Measured (stop 21): 1.0000 / 1.0000 at 5 / 1.25 ms with the wall-normal projection (the
+/// default); without it (the rule of stops 1-20) the column reaches only 0.75 g t (mean speed
+/// about 1.47 m/s against 1.96), the boundary particles' corrugation braking it at every step.
+#[test]
+fn free_slip_channel_column_falls_freely() {
+    for dt in [5e-3, 1.25e-3] {
+        let r = fall_ratio(dt, true);
+        eprintln!("free-slip channel, dt = {dt}: mean speed / (g t) = {r:.4}");
+        assert!(
+            (r - 1.0).abs() < 0.01,
+            "mean speed {r} of g t with dt = {dt}"
+        );
+    }
+}
+
+#[test]
+#[ignore = "without the wall-normal projection the dummy particles' corrugation brakes a free fall (stop 21: 0.75 g t)"]
+fn free_slip_channel_column_falls_freely_without_the_wall_projection() {
+    let r = fall_ratio(5e-3, false);
+    eprintln!("free-slip channel, unprojected: mean speed / (g t) = {r:.4}");
+    assert!((r - 1.0).abs() < 0.01, "mean speed {r} of g t");
 }

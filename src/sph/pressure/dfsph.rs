@@ -108,6 +108,11 @@ impl Dfsph {
         self.factor.resize(n, 0.0);
         self.wall_grad.resize(n, Vec3::ZERO);
         let bv = hood.boundary_volume;
+        let normals = if self.params.wall_normal_projection {
+            hood.boundary_normal
+        } else {
+            &[]
+        };
         self.factor
             .par_chunks_mut(CHUNK)
             .zip(self.wall_grad.par_chunks_mut(CHUNK))
@@ -128,8 +133,18 @@ impl Dfsph {
                         s2 += gw.norm2();
                     }
                     let mut gb = Vec3::ZERO;
-                    for k in 0..nb.len() {
-                        gb += nb.x[k] * (bv[nb.j[k] as usize] * nb.gf[k]);
+                    if normals.is_empty() {
+                        for k in 0..nb.len() {
+                            gb += nb.x[k] * (bv[nb.j[k] as usize] * nb.gf[k]);
+                        }
+                    } else {
+                        // each term along its wall's normal (where known)
+                        for k in 0..nb.len() {
+                            let b = nb.j[k] as usize;
+                            let g = nb.x[k] * (bv[b] * nb.gf[k]);
+                            let nv = normals[b];
+                            gb += if nv == Vec3::ZERO { g } else { nv * g.dot(nv) };
+                        }
                     }
                     *wslot = gb;
                     // (B B^T)_ii = |g_f + c g_b|^2 + sum_j |V gradW_ij|^2
@@ -161,7 +176,25 @@ impl Dfsph {
     }
 
     /// out = B u (rate of normalised density change, 1/s).
-    fn div(hood: &Hood<'_>, u: &[Vec3], volume: Real, out: &mut [Real]) {
+    fn div(
+        hood: &Hood<'_>,
+        wall_grad: Option<&[Vec3]>,
+        u: &[Vec3],
+        volume: Real,
+        out: &mut [Real],
+    ) {
+        if let Some(wg) = wall_grad {
+            // the projected wall sums of `compute_factors`
+            PairList::gather2(out, hood.fluid, hood.boundary, |i, nf, _| {
+                let ui = u[i];
+                let mut s = 0.0;
+                for l in 0..nf.len() {
+                    s += volume * nf.gf[l] * nf.x[l].dot(ui - u[nf.j[l] as usize]);
+                }
+                s + WALL_MIRROR * wg[i].dot(ui)
+            });
+            return;
+        }
         let bv = hood.boundary_volume;
         PairList::gather2(out, hood.fluid, hood.boundary, |i, nf, nb| {
             let ui = u[i];
@@ -189,7 +222,11 @@ impl Dfsph {
         let n = v.len();
         self.rate.resize(n, 0.0);
         self.res.resize(n, 0.0);
-        Self::div(hood, v, volume, &mut self.rate);
+        let wg = self
+            .params
+            .wall_normal_projection
+            .then_some(self.wall_grad.as_slice());
+        Self::div(hood, wg, v, volume, &mut self.rate);
         let rate = &self.rate;
         self.res.par_iter_mut().enumerate().for_each(|(i, r)| {
             *r = match kind {
@@ -216,10 +253,14 @@ impl Dfsph {
     /// The initial active set: a compressed particle, or (with `density_tension`, the
     /// default) any interior one, so the bulk may also carry tension; never a free-surface
     /// particle that is not compressed.
-    fn initial_active(&mut self, kind: Kind, density: &[Real]) {
+    fn initial_active(&mut self, kind: Kind, density: &[Real], time: Real) {
         let (res, f) = (&self.res, &self.factor);
         let tension = self.params.density_tension;
-        let dtension = self.params.divergence_tension;
+        let dtension = self.params.divergence_tension
+            || self
+                .params
+                .divergence_tension_until_s
+                .is_some_and(|u| time < u);
         self.active.par_iter_mut().enumerate().for_each(|(i, a)| {
             *a = f[i] > 0.0
                 && match kind {
@@ -261,6 +302,7 @@ impl Dfsph {
         kappa: &mut [Real],
         dt: Real,
         volume: Real,
+        time: Real,
     ) -> SolveStats {
         let n = v.len();
         if n == 0 {
@@ -276,7 +318,7 @@ impl Dfsph {
         let dt2 = dt * dt;
         // Residual of the uncorrected velocity and the initial active set.
         self.residual(kind, hood, v, density, dt, volume);
-        self.initial_active(kind, density);
+        self.initial_active(kind, density, time);
         // Warm start: last step's kappa on the active set (density solver). The divergence
         // solver starts from zero: its warm-started kappa_v drifts along the near-null modes
         // of B B^T (a uniform offset does nothing in the bulk), and that drift then shows as a
@@ -307,6 +349,7 @@ impl Dfsph {
                 active: act,
                 factor: &self.factor,
                 wall_grad: &self.wall_grad,
+                projected: self.params.wall_normal_projection,
                 u: &mut self.u,
                 inv_n: 1.0 / n as Real,
             };
@@ -361,7 +404,17 @@ impl Dfsph {
             Kind::Divergence => self.kappa_v,
         });
         let (v, density, volume) = (&mut fluid.v, stage.normalised_density, stage.volume());
-        self.solve(kind, &stage.hood, &params, v, density, kappa, dt, volume)
+        self.solve(
+            kind,
+            &stage.hood,
+            &params,
+            v,
+            density,
+            kappa,
+            dt,
+            volume,
+            stage.time,
+        )
     }
 }
 
@@ -374,6 +427,8 @@ struct Operator<'a> {
     active: &'a [bool],
     factor: &'a [Real],
     wall_grad: &'a [Vec3],
+    /// Whether `wall_grad` holds the wall-normal projections (then B reads them).
+    projected: bool,
     /// Scratch: B^T x.
     u: &'a mut Vec<Vec3>,
     inv_n: Real,
@@ -386,7 +441,13 @@ impl LinearSystem<Real> for Operator<'_> {
     /// B^T x, B (B^T x), then the diagonal and the active set with x . out in the same pass.
     fn apply_dot(&mut self, x: &[Real], out: &mut [Real]) -> Real {
         Dfsph::grad(self.hood, self.wall_grad, x, self.volume, self.u);
-        Dfsph::div(self.hood, self.u, self.volume, out);
+        Dfsph::div(
+            self.hood,
+            self.projected.then_some(self.wall_grad),
+            self.u,
+            self.volume,
+            out,
+        );
         let (act, f, dt2, eps) = (self.active, self.factor, self.dt2, REGULARISATION);
         let parts: Vec<Real> = out
             .par_chunks_mut(CHUNK)

@@ -70,6 +70,7 @@ fn gradient_is_adjoint_of_divergence() {
             fluid: &fl,
             boundary: &bl,
             boundary_volume: &[],
+            boundary_normal: &[],
         };
         let u: Vec<Vec3> = (0..xs.len())
             .map(|_| Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)))

@@ -19,6 +19,8 @@ pub struct Stage<'a> {
     pub rest_density: Real,
     /// Kernel smoothing length, m.
     pub smoothing_length: Real,
+    /// Simulated time at the start of the step, s.
+    pub time: Real,
 }
 
 impl Stage<'_> {

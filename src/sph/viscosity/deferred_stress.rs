@@ -242,6 +242,7 @@ mod tests {
                 fluid: &fluid,
                 boundary: &boundary,
                 boundary_volume: &[],
+                boundary_normal: &[],
             },
             mass,
             rest_density: rho0,

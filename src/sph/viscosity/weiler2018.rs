@@ -309,6 +309,7 @@ mod tests {
                 fluid: &fl,
                 boundary: &bl,
                 boundary_volume: &[],
+                boundary_normal: &[],
             },
             mass: rho0 * dx * dx * dx,
             density: &rho,

@@ -27,12 +27,25 @@ impl World {
     }
 
     /// Depth of the boundary particles behind the surface of the solids present now.
+    /// With them, each boundary particle's wall normal: the direction that brings it back onto
+    /// the surface it stands behind (zero where it stands behind none).
     pub(super) fn update_boundary_depth(&mut self) {
         self.boundary_depth.clear();
+        self.boundary_normal.clear();
         if let Some(df) = &self.distance {
             let t = self.time;
             self.boundary_depth
                 .par_extend(self.boundary.x.par_iter().map(|&x| df.distance(x, t)));
+            self.boundary_normal
+                .par_extend(
+                    self.boundary
+                        .x
+                        .par_iter()
+                        .map(|&x| match df.push_out(x, t) {
+                            Some(c) if c.norm() > 0.0 && c.is_finite() => c * (1.0 / c.norm()),
+                            _ => Vec3::ZERO,
+                        }),
+                );
         }
     }
 
