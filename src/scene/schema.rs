@@ -237,6 +237,10 @@ pub struct SolverSpec {
     /// true); false only measures the penetration (`timeseries.csv`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wall_projection: Option<bool>,
+    /// DFSPH: pressure-viscosity coupling passes per step (default 1; see
+    /// `sph::setup::SolverParams::coupling_iterations`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling_iterations: Option<usize>,
     /// DFSPH: tolerance of the average relative density error (default 5e-4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_tolerance: Option<Real>,

@@ -98,6 +98,7 @@ impl SceneSpec {
             min_dt_s: s.min_dt_s.unwrap_or(d.min_dt_s),
             max_density_error: s.max_density_error.unwrap_or(d.max_density_error),
             wall_projection: s.wall_projection.unwrap_or(d.wall_projection),
+            coupling_iterations: s.coupling_iterations.unwrap_or(d.coupling_iterations),
         })
     }
 

@@ -278,6 +278,12 @@ pub struct SolverParams {
     /// Put fluid particle centres that a step carried behind a wall surface back onto it
     /// (default true; needs the scene's distance field). See `World::keep_out_of_walls`.
     pub wall_projection: bool,
+    /// Pressure-viscosity coupling passes per step (default 1: the pressure solve, then the
+    /// viscosity). With K > 1 (DFSPH only) each further pass corrects the pressure on the
+    /// velocity the viscosity left and solves the viscosity again from the step's start with
+    /// the total pressure impulse: block Gauss-Seidel on the coupled Stokes system, so the
+    /// splitting error of a stiff viscosity (dt much longer than rho dx^2/mu) shrinks.
+    pub coupling_iterations: usize,
 }
 
 impl Default for SolverParams {
@@ -290,6 +296,7 @@ impl Default for SolverParams {
             min_dt_s: 1e-6,
             max_density_error: 0.05,
             wall_projection: true,
+            coupling_iterations: 1,
         }
     }
 }

@@ -93,6 +93,11 @@ pub struct World {
     boundary_depth: Vec<Real>,
     /// Wall normal of each boundary particle (into the fluid), from the distance field.
     boundary_normal: Vec<Vec3>,
+    /// Coupling passes' scratch: v after the body force, v before a correction, the pressure
+    /// impulse so far.
+    scratch_vb: Vec<Vec3>,
+    scratch_dv: Vec<Vec3>,
+    scratch_impulse: Vec<Vec3>,
     // state
     pub fluid: Fluid,
     time: Real,
@@ -227,6 +232,9 @@ impl World {
             boundary,
             boundary_depth: Vec::new(),
             boundary_normal: Vec::new(),
+            scratch_vb: Vec::new(),
+            scratch_dv: Vec::new(),
+            scratch_impulse: Vec::new(),
             fluid,
             cells: CellIndex::default(),
             fluid_pairs: PairList::default(),
@@ -305,8 +313,38 @@ impl World {
         // steady shear flows keep the exact balance -L v = G.
         timed(&mut c.rheology, || self.update_rheology(dt));
         self.apply_body_force(dt);
-        let pres = timed(&mut c.pressure, || self.pressure_solve(dt));
-        let vit = timed(&mut c.viscosity, || self.viscosity_solve(dt));
+        let passes = self.params.coupling_iterations.max(1);
+        if passes > 1 {
+            self.scratch_vb.clear();
+            self.scratch_vb.extend_from_slice(&self.fluid.v);
+        }
+        let mut pres = timed(&mut c.pressure, || self.pressure_solve(dt));
+        if passes > 1 {
+            // the pressure impulse so far, J = v - v_b
+            let (v, vb) = (&self.fluid.v, &self.scratch_vb);
+            self.scratch_impulse.clear();
+            self.scratch_impulse
+                .par_extend(v.par_iter().zip(vb.par_iter()).map(|(&a, &b)| a - b));
+        }
+        let mut vit = timed(&mut c.viscosity, || self.viscosity_solve(dt));
+        for _ in 1..passes {
+            // the pressure's increment on the velocity the viscosity left, then the viscosity
+            // again from the step's start with the total pressure impulse
+            self.scratch_dv.clear();
+            self.scratch_dv.extend_from_slice(&self.fluid.v);
+            let st = timed(&mut c.pressure, || self.correction_solve(dt));
+            pres.iterations += st.iterations;
+            pres.error = st.error;
+            let (v, before, vb) = (&mut self.fluid.v, &self.scratch_dv, &self.scratch_vb);
+            v.par_iter_mut()
+                .zip(before.par_iter().zip(vb.par_iter()))
+                .zip(self.scratch_impulse.par_iter_mut())
+                .for_each(|((vi, (&b, &s)), j)| {
+                    *j += *vi - b;
+                    *vi = s + *j;
+                });
+            vit += timed(&mut c.viscosity, || self.viscosity_solve(dt));
+        }
         let r = timed(&mut c.advect, || self.advect(dt));
         c.steps += 1;
         c.viscosity_iterations += vit as u64;
@@ -401,6 +439,12 @@ impl World {
     fn pressure_solve(&mut self, dt: Real) -> SolveStats {
         self.pressure
             .pressure_stage(&stage!(self), &mut self.fluid, dt)
+    }
+
+    /// A coupling pass's pressure correction over dt (see `SolverParams::coupling_iterations`).
+    fn correction_solve(&mut self, dt: Real) -> SolveStats {
+        self.pressure
+            .correction_stage(&stage!(self), &mut self.fluid, dt)
     }
 
     /// CFL time step, dt = cfl dx / v_max, within [min_dt, max_dt], and the pressure method's

@@ -77,6 +77,8 @@ pub struct Dfsph {
     u: Vec<Vec3>,
     dv: Vec<Vec3>,
     pcg: Pcg<Real>,
+    /// Scratch of a coupling pass: the kappa before it.
+    saved: Vec<Real>,
 }
 
 /// Outcome of one solve.
@@ -486,6 +488,28 @@ impl LinearSystem<Real> for Operator<'_> {
 }
 
 impl Dfsph {
+    /// p = (kappa + kappa_v dt_v / dt) rho^2 / rho0: both solvers act as pressure over this
+    /// step, dv = -dt B^T (kappa + kappa_v dt_v/dt).
+    fn set_pressure(&mut self, stage: &Stage<'_>, fluid: &mut Fluid, dt: Real) {
+        let inv = 1.0 / stage.rest_density;
+        let wv = if self.params.divergence_solver && self.divergence_dt > 0.0 {
+            self.divergence_dt / dt
+        } else {
+            0.0
+        };
+        self.kappa_v_weight = wv;
+        let (rho, kap, kv) = (
+            &fluid.rho,
+            fluid.warm.scalar(self.kappa),
+            fluid.warm.scalar(self.kappa_v),
+        );
+        fluid
+            .p
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, p)| *p = (kap[i] + wv * kv[i]) * rho[i] * rho[i] * inv);
+    }
+
     /// The method with `params`, its warm starts registered in `fluid`.
     pub fn new(params: DfsphParams, fluid: &mut Fluid) -> Dfsph {
         Dfsph {
@@ -502,6 +526,7 @@ impl Dfsph {
             u: Vec::new(),
             dv: Vec::new(),
             pcg: Pcg::default(),
+            saved: Vec::new(),
         }
     }
 }
@@ -531,24 +556,23 @@ impl PressureMethod for Dfsph {
 
     fn pressure_stage(&mut self, stage: &Stage<'_>, fluid: &mut Fluid, dt: Real) -> SolveStats {
         let st = self.solve_stage(Kind::Density, stage, fluid, dt);
-        // Both solvers act as pressure over this step: dv = -dt B^T (kappa + kappa_v dt_v/dt).
-        let inv = 1.0 / stage.rest_density;
-        let wv = if self.params.divergence_solver && self.divergence_dt > 0.0 {
-            self.divergence_dt / dt
-        } else {
-            0.0
-        };
-        self.kappa_v_weight = wv;
-        let (rho, kap, kv) = (
-            &fluid.rho,
-            fluid.warm.scalar(self.kappa),
-            fluid.warm.scalar(self.kappa_v),
-        );
-        fluid
-            .p
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(i, p)| *p = (kap[i] + wv * kv[i]) * rho[i] * rho[i] * inv);
+        self.set_pressure(stage, fluid, dt);
+        st
+    }
+
+    fn correction_stage(&mut self, stage: &Stage<'_>, fluid: &mut Fluid, dt: Real) -> SolveStats {
+        // the increment from zero, then the total kept (the next step's warm start and p)
+        let mut total = std::mem::take(&mut self.saved);
+        total.clear();
+        total.extend_from_slice(fluid.warm.scalar(self.kappa));
+        fluid.warm.scalar_mut(self.kappa).fill(0.0);
+        let st = self.pressure_stage(stage, fluid, dt);
+        let k = fluid.warm.scalar_mut(self.kappa);
+        k.par_iter_mut()
+            .zip(total.par_iter())
+            .for_each(|(a, &b)| *a += b);
+        self.saved = total;
+        self.set_pressure(stage, fluid, dt);
         st
     }
 

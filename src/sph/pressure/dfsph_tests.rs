@@ -79,7 +79,7 @@ fn gradient_is_adjoint_of_divergence() {
         let mut bu = vec![0.0; xs.len()];
         let mut btk = vec![Vec3::ZERO; xs.len()];
         let v = dx * dx * dx;
-        Dfsph::div(&hood, &u, v, &mut bu);
+        Dfsph::div(&hood, None, &u, v, &mut bu);
         Dfsph::grad(&hood, &vec![Vec3::ZERO; xs.len()], &kk, v, &mut btk);
         let a: Real = bu.iter().zip(&kk).map(|(a, b)| a * b).sum();
         let b: Real = u.iter().zip(&btk).map(|(a, b)| a.dot(*b)).sum();

@@ -57,6 +57,13 @@ pub trait PressureMethod: Send + Sync {
     /// iterations and the average relative density error.
     fn pressure_stage(&mut self, stage: &Stage<'_>, fluid: &mut Fluid, dt: Real) -> SolveStats;
 
+    /// A further pressure correction over `dt` on the velocity the viscosity left (a coupling
+    /// pass): corrects `fluid.v` by the increment of the pressure and sets `fluid.p` to the
+    /// total. The default repeats [`PressureMethod::pressure_stage`].
+    fn correction_stage(&mut self, stage: &Stage<'_>, fluid: &mut Fluid, dt: Real) -> SolveStats {
+        self.pressure_stage(stage, fluid, dt)
+    }
+
     /// (w, kappa_i), m^2/s^2, such that the walls accelerated particle i in the last step by
     /// -w kappa_i sum_b V_b gradW_ib (see `World::pressure_force_on`).
     fn wall_kappa(&self, fluid: &Fluid, i: usize, rest_density: Real) -> (Real, Real);
