@@ -119,12 +119,13 @@ pub struct DfsphParams {
     /// Whether the divergence-free solve also corrects expansion (interior particles whose
     /// density would fall), so that the bulk may carry tension. Default true (calib's rule).
     /// false: only compressing particles enter it, as SPlisHSPlasH's DFSPH takes
-    /// max(drho/dt, 0). Issue 12, stop 21: the tension is a per-step brake on spreading and
-    /// sliding flows (each step removes the expansion whatever dt is), so the answer moves
-    /// with dt: a free-slip block sliding down a plane (tests/it/time_step.rs) reaches
-    /// 1.053 / 0.822 m at 0.6 s with 5 / 1.25 ms, 1.108 / 1.095 m without the tension. Not the
-    /// default yet: without it the V-funnel's settling throws a free-surface particle out of
-    /// the domain at 2.5 ms (series 1, 20 mm).
+    /// max(drho/dt, 0). Issue 12, stop 21: the tension makes a wall hold the fluid that leaves
+    /// it, a little at every step, so the answer moves with dt: a free-slip block sliding away
+    /// from a wall (tests/it/free_slip_slide.rs) has its centre of mass at 0.934 / 0.589 of
+    /// Newton's at 0.5 s with 5 / 1.25 ms, 1.025 / 1.017 without the tension. Not the default:
+    /// in the V-funnel it is not what moves the outflow time, and without it the settling's
+    /// first density corrections throw free-surface particles out of the domain at 2.5 ms
+    /// (series 1, 20 mm); `divergence_tension_until_s` keeps it through a settling phase.
     pub divergence_tension: bool,
     /// With `divergence_tension` false: the simulated time (s) until which the divergence
     /// solve keeps its tension all the same (a settling phase's: it damps the kicks with which
