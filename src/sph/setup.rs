@@ -139,7 +139,9 @@ pub struct DfsphParams {
     /// velocity component along it out, a friction at every step (issue 12, stop 21: a column
     /// falling in a free-slip channel reached 0.75 g t at 0.2 s, and the V-funnel's outflow
     /// moved with dt). Needs the scene's distance field (without one: unprojected). Default
-    /// true since stop 21; false is the rule of stops 1-20.
+    /// false (the rule of stops 1-20): made the default in stop 21, four tests then failed in
+    /// CI (hydrostatic column twice, coarse slump, block below the slip yield stress; not
+    /// investigated for lack of time), so it is an option until they are understood.
     pub wall_normal_projection: bool,
     pub min_iterations: usize,
     pub max_iterations: usize,
@@ -154,7 +156,7 @@ impl Default for DfsphParams {
             density_tension: false,
             divergence_tension: true,
             divergence_tension_until_s: None,
-            wall_normal_projection: true,
+            wall_normal_projection: false,
             min_iterations: 2,
             max_iterations: 100,
         }

@@ -8,7 +8,8 @@
 //! inside (it also spreads). Any excess brake is a discretisation artefact.
 //!
 //! Measured at 20 mm, 0.5 s (this file, `--include-ignored --nocapture`; stop 21, with the
-//! default wall-normal projection), centre of mass over Newton's at dt = 5 / 1.25 ms:
+//! wall-normal projection on; without it within 0.3 %), centre of mass over Newton's at dt =
+//! 5 / 1.25 ms:
 //! - block clear of the back wall, default solve: 1.009 / 1.003 (spread 0.098 / 0.097 m);
 //! - block leaving the back wall, divergence solve with tension (calib's default): 0.934 /
 //!   0.589: the wall holds the fluid leaving it, since each step the divergence solve undoes
@@ -183,8 +184,8 @@ fn fall_ratio(max_dt: Real, projection: bool) -> Real {
     -vz / (G * spec.end_time_s)
 }
 
-/// Measured (stop 21): 1.0000 / 1.0000 at 5 / 1.25 ms with the wall-normal projection (the
-/// default); without it (the rule of stops 1-20) the column reaches only 0.75 g t (mean speed
+/// Measured (stop 21): 1.0000 / 1.0000 at 5 / 1.25 ms with the wall-normal projection
+/// (`wall_normal_projection = true`, not the default); without it (the rule of stops 1-20) the column reaches only 0.75 g t (mean speed
 /// about 1.47 m/s against 1.96), the boundary particles' corrugation braking it at every step.
 #[test]
 fn free_slip_channel_column_falls_freely() {
@@ -199,7 +200,7 @@ fn free_slip_channel_column_falls_freely() {
 }
 
 #[test]
-#[ignore = "without the wall-normal projection the dummy particles' corrugation brakes a free fall (stop 21: 0.75 g t)"]
+#[ignore = "without the wall-normal projection (the default) the dummy particles' corrugation brakes a free fall (stop 21: 0.75 g t)"]
 fn free_slip_channel_column_falls_freely_without_the_wall_projection() {
     let r = fall_ratio(5e-3, false);
     eprintln!("free-slip channel, unprojected: mean speed / (g t) = {r:.4}");

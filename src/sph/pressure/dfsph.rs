@@ -576,6 +576,10 @@ impl PressureMethod for Dfsph {
         st
     }
 
+    fn projects_wall_terms(&self) -> bool {
+        self.params.wall_normal_projection
+    }
+
     fn wall_kappa(&self, fluid: &Fluid, i: usize, _rest_density: Real) -> (Real, Real) {
         let (kap, kv) = (
             fluid.warm.scalar(self.kappa),

@@ -64,6 +64,12 @@ pub trait PressureMethod: Send + Sync {
         self.pressure_stage(stage, fluid, dt)
     }
 
+    /// Whether the method projects each boundary particle's term onto its wall's normal (then
+    /// the wall forces are measured so too).
+    fn projects_wall_terms(&self) -> bool {
+        false
+    }
+
     /// (w, kappa_i), m^2/s^2, such that the walls accelerated particle i in the last step by
     /// -w kappa_i sum_b V_b gradW_ib (see `World::pressure_force_on`).
     fn wall_kappa(&self, fluid: &Fluid, i: usize, rest_density: Real) -> (Real, Real);

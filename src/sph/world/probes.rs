@@ -37,6 +37,8 @@ impl World {
         let bv = &self.boundary.volume;
         let (bx, bs) = (&self.boundary.x, &self.boundary.solid);
         let m = self.mass;
+        let normals = &self.boundary_normal;
+        let project = self.pressure.projects_wall_terms() && !normals.is_empty();
         let mut total = Vec3::ZERO;
         for (ci, ch) in self.boundary_pairs.chunks.iter().enumerate() {
             for l in 0..ch.offsets.len() - 1 {
@@ -48,7 +50,10 @@ impl World {
                     let b = nb.j[q] as usize;
                     if select(bx[b], bs[b]) {
                         // force on fluid: -m w k V_b gradW_ib; on the wall: the opposite
-                        total += nb.x[q] * (m * w * k * bv[b] * nb.gf[q]);
+                        // (along the wall's normal where the method projects it)
+                        let g = nb.x[q] * (m * w * k * bv[b] * nb.gf[q]);
+                        let nv = if project { normals[b] } else { Vec3::ZERO };
+                        total += if nv == Vec3::ZERO { g } else { nv * g.dot(nv) };
                     }
                 }
             }
