@@ -185,18 +185,6 @@ impl Dfsph {
         volume: Real,
         out: &mut [Real],
     ) {
-        if let Some(wg) = wall_grad {
-            // the projected wall sums of `compute_factors`
-            PairList::gather2(out, hood.fluid, hood.boundary, |i, nf, _| {
-                let ui = u[i];
-                let mut s = 0.0;
-                for l in 0..nf.len() {
-                    s += volume * nf.gf[l] * nf.x[l].dot(ui - u[nf.j[l] as usize]);
-                }
-                s + WALL_MIRROR * wg[i].dot(ui)
-            });
-            return;
-        }
         let bv = hood.boundary_volume;
         PairList::gather2(out, hood.fluid, hood.boundary, |i, nf, nb| {
             let ui = u[i];
@@ -204,10 +192,16 @@ impl Dfsph {
             for l in 0..nf.len() {
                 s += volume * nf.gf[l] * nf.x[l].dot(ui - u[nf.j[l] as usize]);
             }
-            for l in 0..nb.len() {
-                s += WALL_MIRROR * bv[nb.j[l] as usize] * nb.gf[l] * nb.x[l].dot(ui);
+            match wall_grad {
+                // the projected wall sums of `compute_factors`
+                Some(wg) => s + WALL_MIRROR * wg[i].dot(ui),
+                None => {
+                    for l in 0..nb.len() {
+                        s += WALL_MIRROR * bv[nb.j[l] as usize] * nb.gf[l] * nb.x[l].dot(ui);
+                    }
+                    s
+                }
             }
-            s
         });
     }
 
