@@ -241,6 +241,18 @@ pub struct SolverSpec {
     /// `sph::setup::SolverParams::coupling_iterations`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coupling_iterations: Option<usize>,
+    /// The last step's pressure acceleration in the viscosity solve, then the full pressure
+    /// solve (default false; see `sph::setup::SolverParams::lagged_pressure`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lagged_pressure: Option<bool>,
+    /// Rheology-viscosity passes per step with `lagged_pressure` (default 1; see
+    /// `sph::setup::SolverParams::rheology_iterations`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rheology_iterations: Option<usize>,
+    /// Time constant of the moving average of the pressure the rheology reads, s (default
+    /// none; see `sph::setup::SolverParams::rheology_pressure_filter_s`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rheology_pressure_filter_s: Option<Real>,
     /// DFSPH: tolerance of the average relative density error (default 5e-4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_tolerance: Option<Real>,

@@ -99,6 +99,11 @@ impl SceneSpec {
             max_density_error: s.max_density_error.unwrap_or(d.max_density_error),
             wall_projection: s.wall_projection.unwrap_or(d.wall_projection),
             coupling_iterations: s.coupling_iterations.unwrap_or(d.coupling_iterations),
+            lagged_pressure: s.lagged_pressure.unwrap_or(d.lagged_pressure),
+            rheology_iterations: s.rheology_iterations.unwrap_or(d.rheology_iterations),
+            rheology_pressure_filter_s: s
+                .rheology_pressure_filter_s
+                .or(d.rheology_pressure_filter_s),
         })
     }
 

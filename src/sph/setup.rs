@@ -287,6 +287,30 @@ pub struct SolverParams {
     /// the total pressure impulse: block Gauss-Seidel on the coupled Stokes system, so the
     /// splitting error of a stiff viscosity (dt much longer than rho dx^2/mu) shrinks.
     pub coupling_iterations: usize,
+    /// Lagged pressure in the viscosity solve (default false: the pressure, then the
+    /// viscosity). When true the step is: body force; v += dt a_p (the last step's pressure
+    /// acceleration, kept per particle); the implicit viscosity; v -= dt a_p; the full pressure
+    /// solve, whose impulse over dt becomes the next step's a_p; then the advection. This is the
+    /// incremental pressure-correction splitting (Goda 1979; van Kan 1986): the viscosity sees
+    /// the pressure that holds the fluid, so with a stiff viscosity (dt mu / (rho dx^2) >> 1)
+    /// the split's steady state is the Stokes balance at any dt, where the pressure-first split
+    /// of stops 1-21 carries an O(dt mu / (rho dx^2)) error (stop 22). The positions advance
+    /// with the pressure-corrected velocity. An assumption of calib's, not the paper's.
+    pub lagged_pressure: bool,
+    /// Rheology-viscosity (Picard) passes per step with `lagged_pressure` (default 1: the
+    /// apparent viscosity from the step's start velocity, explicit). With K > 1 each further
+    /// pass evaluates the rheology again at the velocity the viscosity solve left (from the
+    /// step's start state) and solves the viscosity again, so a viscosity that falls by orders
+    /// of magnitude at failure (VGM) does not lag the flow by a step.
+    pub rheology_iterations: usize,
+    /// Time constant of the pressure the rheology reads, s (default None: the last step's
+    /// pressure). DFSPH's per-particle pressure is a per-step Lagrange multiplier whose noise
+    /// grows as dt falls (stop 22: the V-funnel's per-particle spread about 2x at 1.25 ms of
+    /// that at 5 ms); a pressure-dependent yield stress clamped at zero rectifies that noise,
+    /// so its flow slows with dt. With Some(tau) the rheology reads an exponential moving
+    /// average p_bar += min(dt / tau, 1) (p - p_bar): a filter in physical time, the same at
+    /// any dt. An assumption of calib's, not the paper's.
+    pub rheology_pressure_filter_s: Option<Real>,
 }
 
 impl Default for SolverParams {
@@ -300,6 +324,9 @@ impl Default for SolverParams {
             max_density_error: 0.05,
             wall_projection: true,
             coupling_iterations: 1,
+            lagged_pressure: false,
+            rheology_iterations: 1,
+            rheology_pressure_filter_s: None,
         }
     }
 }

@@ -16,7 +16,7 @@ pub use probes::Sample;
 
 use super::boundary::Boundary;
 use super::counters::{timed, Counters};
-use super::fluid::{Fluid, Seed};
+use super::fluid::{Fluid, ScalarWarm, Seed, VectorWarm};
 use super::kernel::CubicSpline;
 use super::neighbors::{CellIndex, Grid, PairList};
 use super::pressure::{Dfsph, PressureMethod, SolveStats, Stage, Wcsph};
@@ -98,6 +98,14 @@ pub struct World {
     scratch_vb: Vec<Vec3>,
     scratch_dv: Vec<Vec3>,
     scratch_impulse: Vec<Vec3>,
+    /// The last step's pressure acceleration per particle, m/s^2
+    /// ([`SolverParams::lagged_pressure`]; moves with the particles).
+    pressure_lag: VectorWarm,
+    /// The moving average of the pressure the rheology reads, Pa
+    /// ([`SolverParams::rheology_pressure_filter_s`]; moves with the particles).
+    pressure_mean: ScalarWarm,
+    /// The rheology state at the step's start (`rheology_iterations` > 1).
+    scratch_state: Vec<super::rheology::StateSlots>,
     // state
     pub fluid: Fluid,
     time: Real,
@@ -206,7 +214,11 @@ impl World {
             &setup.params.viscosity.wall_law,
             &mut fluid,
         );
+        let pressure_lag = fluid.register_vector();
+        let pressure_mean = fluid.register_scalar();
         let w = World {
+            pressure_mean,
+            pressure_lag,
             kernel,
             spacing: setup.spacing,
             rest_density: setup.rest_density,
@@ -235,6 +247,7 @@ impl World {
             scratch_vb: Vec::new(),
             scratch_dv: Vec::new(),
             scratch_impulse: Vec::new(),
+            scratch_state: Vec::new(),
             fluid,
             cells: CellIndex::default(),
             fluid_pairs: PairList::default(),
@@ -313,6 +326,40 @@ impl World {
         // steady shear flows keep the exact balance -L v = G.
         timed(&mut c.rheology, || self.update_rheology(dt));
         self.apply_body_force(dt);
+        let (pres, vit) = if self.params.lagged_pressure {
+            self.lagged_pressure_split(dt, &mut c)
+        } else {
+            self.pressure_first_split(dt, &mut c)
+        };
+        self.filter_pressure(dt);
+        let r = timed(&mut c.advect, || self.advect(dt));
+        c.steps += 1;
+        c.viscosity_iterations += vit as u64;
+        c.pressure_iterations += pres.iterations as u64;
+        c.divergence_iterations += div.iterations as u64;
+        c.particle_steps += self.fluid.len() as u64;
+        self.counters = c;
+        r?;
+        let vmax = self.max_speed().0;
+        self.last = StepReport {
+            time: self.time,
+            dt,
+            cfl: vmax * dt / self.spacing,
+            pressure_iterations: pres.iterations,
+            divergence_iterations: div.iterations,
+            viscosity_iterations: vit,
+            density_error: pres.error,
+            fluid_particles: self.fluid.len(),
+        };
+        if pres.error > self.params.max_density_error {
+            return Err(self.diverged(0, "average density error", pres.error));
+        }
+        Ok(self.last)
+    }
+
+    /// The pressure, then the viscosity (stops 1-21), with `coupling_iterations` - 1 further
+    /// passes. Returns the pressure's stats and the viscosity iterations.
+    fn pressure_first_split(&mut self, dt: Real, c: &mut Counters) -> (SolveStats, usize) {
         let passes = self.params.coupling_iterations.max(1);
         if passes > 1 {
             self.scratch_vb.clear();
@@ -345,29 +392,62 @@ impl World {
                 });
             vit += timed(&mut c.viscosity, || self.viscosity_solve(dt));
         }
-        let r = timed(&mut c.advect, || self.advect(dt));
-        c.steps += 1;
-        c.viscosity_iterations += vit as u64;
-        c.pressure_iterations += pres.iterations as u64;
-        c.divergence_iterations += div.iterations as u64;
-        c.particle_steps += self.fluid.len() as u64;
-        self.counters = c;
-        r?;
-        let vmax = self.max_speed().0;
-        self.last = StepReport {
-            time: self.time,
-            dt,
-            cfl: vmax * dt / self.spacing,
-            pressure_iterations: pres.iterations,
-            divergence_iterations: div.iterations,
-            viscosity_iterations: vit,
-            density_error: pres.error,
-            fluid_particles: self.fluid.len(),
-        };
-        if pres.error > self.params.max_density_error {
-            return Err(self.diverged(0, "average density error", pres.error));
+        (pres, vit)
+    }
+
+    /// [`SolverParams::rheology_pressure_filter_s`]: p_bar += min(dt / tau, 1) (p - p_bar).
+    fn filter_pressure(&mut self, dt: Real) {
+        if let Some(tau) = self.params.rheology_pressure_filter_s {
+            let w = (dt / tau).min(1.0);
+            let f = &mut self.fluid;
+            f.warm
+                .scalar_mut(self.pressure_mean)
+                .par_iter_mut()
+                .zip(f.p.par_iter())
+                .for_each(|(m, &p)| *m += w * (p - *m));
         }
-        Ok(self.last)
+    }
+
+    /// [`SolverParams::lagged_pressure`]: v += dt a_p; viscosity; v -= dt a_p; the pressure;
+    /// a_p = its impulse over dt.
+    fn lagged_pressure_split(&mut self, dt: Real, c: &mut Counters) -> (SolveStats, usize) {
+        let h = self.pressure_lag;
+        let f = &mut self.fluid;
+        f.v.par_iter_mut()
+            .zip(f.warm.vector(h).par_iter())
+            .for_each(|(v, &a)| *v += a * dt);
+        let passes = self.params.rheology_iterations.max(1);
+        if passes > 1 {
+            self.scratch_dv.clear();
+            self.scratch_dv.extend_from_slice(&self.fluid.v);
+            self.scratch_state.clear();
+            self.scratch_state.extend_from_slice(&self.fluid.state);
+        }
+        let mut vit = timed(&mut c.viscosity, || self.viscosity_solve(dt));
+        for _ in 1..passes {
+            // the rheology at the velocity the viscosity left, from the step's start state;
+            // then the viscosity again from the step's start velocity
+            self.fluid.state.copy_from_slice(&self.scratch_state);
+            timed(&mut c.rheology, || self.update_rheology(dt));
+            self.fluid.v.copy_from_slice(&self.scratch_dv);
+            vit += timed(&mut c.viscosity, || self.viscosity_solve(dt));
+        }
+        let f = &mut self.fluid;
+        f.v.par_iter_mut()
+            .zip(f.warm.vector(h).par_iter())
+            .for_each(|(v, &a)| *v -= a * dt);
+        self.scratch_vb.clear();
+        self.scratch_vb.extend_from_slice(&self.fluid.v);
+        let pres = timed(&mut c.pressure, || self.pressure_solve(dt));
+        let inv = 1.0 / dt;
+        let (v, vb) = (&self.fluid.v, &self.scratch_vb);
+        self.fluid
+            .warm
+            .vector_mut(h)
+            .par_iter_mut()
+            .zip(v.par_iter().zip(vb.par_iter()))
+            .for_each(|(a, (&v, &b))| *a = (v - b) * inv);
+        (pres, vit)
     }
 
     /// Sort fluid by cell, build fluid-fluid and fluid-boundary lists, density by summation.

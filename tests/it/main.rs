@@ -19,6 +19,7 @@ mod poiseuille;
 mod report;
 mod slump;
 mod slurm;
+mod split_dt;
 mod strain_rate;
 mod stress_divergence;
 mod sweep;

@@ -132,6 +132,11 @@ impl World {
         let rh = self.rheology.as_ref();
         let (time, rho0) = (self.time, self.rest_density);
         let f = &mut self.fluid;
+        let pressure: &[Real] = if self.params.rheology_pressure_filter_s.is_some() {
+            f.warm.scalar(self.pressure_mean)
+        } else {
+            &f.p
+        };
         f.mu.par_iter_mut()
             .zip(f.shear_rate.par_iter_mut())
             .zip(f.state.par_iter_mut())
@@ -144,7 +149,7 @@ impl World {
                     velocity: f.v[i],
                     strain_rate: d,
                     shear_rate: *gd,
-                    pressure: f.p[i],
+                    pressure: pressure[i],
                     wall_distance: f.wall_distance[i],
                     path_length: f.path[i],
                     dt,

@@ -1,0 +1,83 @@
+//! The pressure-viscosity split at a stiff viscosity (issue 12, stop 22): the V-funnel's
+//! outflow must not depend on the time step.
+//!
+//! Scene: the JSCE V-funnel filled to the rim with a Newtonian 480 Pa s fluid (the mixes'
+//! plastic viscosity, Table 2), free-slip walls, 20 mm (`studies/scenes/vfunnel_newtonian.toml`),
+//! mass out at 0.5 and 1.0 s after the trap door opens. Here dt mu / (rho dx^2) = 2.6 at 5 ms:
+//! the implicit viscosity is stiff, and the pressure-first split of stops 1-21 (pressure, then
+//! viscosity) carries an error of that order, which no halving of dt removes quickly.
+//!
+//! Measured (stop 22), mass out at 0.5 s / 1.0 s:
+//! - this file (`--include-ignored --nocapture`; samples every 0.5 s), dt = 5 / 1.25 ms:
+//!   default split 4.77 / 4.22 kg and 9.75 / 8.73 kg (12.9 %, 11.7 % apart); lagged pressure
+//!   with the wall-normal projection 4.98 / 4.95 kg and 9.53 / 9.42 kg (0.6 %, 1.2 %);
+//! - `calib sim` on the same scene (samples every 0.1 s, so the steps land a little
+//!   differently), dt = 5 / 2.5 / 1.25 ms: default 4.62 / 4.26 / 4.22 and 9.75 / 9.24 / 8.73
+//!   kg (2.76 / 7.09 kg at 0.625 ms); the projection only 4.95 / 4.91 / 4.91 and 10.26 / 9.71
+//!   / 9.55; the lagged pressure only 4.73 / 4.29 / 4.29 and 9.39 / 9.15 / 8.88; both 4.98 /
+//!   4.98 / 4.95 and 9.53 / 9.49 / 9.46.
+//!
+//! Both together are an option, not the default: with them the hydrostatic column's bottom
+//! wall carries 3999 Pa instead of rho g H = 4513 Pa (tests/it/hydrostatic.rs at 5 mm), a block
+//! on an incline below the slip yield stress creeps at 5.3e-3 m/s (tests/it/wall_slip.rs), and
+//! the VGM V-funnel (series 1, restraint off) still empties at 5.47 / 6.28 / 6.31 s with masses
+//! at 3 s of 12.48 / 11.42 / 10.80 kg: the remaining dt dependence is the pressure-dependent
+//! yield stress's (with both VGM angles 0: 3.58 / 3.79 / 3.85 s), not the split's.
+
+use super::*;
+
+const SCENE: &str = include_str!("../../studies/scenes/vfunnel_newtonian.toml");
+
+/// Mass out (kg) at 0.5 and 1.0 s with the time-step cap `max_dt` and the split's options.
+fn mass_out(max_dt: Real, lagged: bool, projected: bool) -> (Real, Real) {
+    let mut spec = scene_of(SCENE);
+    spec.solver.max_dt_s = Some(max_dt);
+    spec.solver.lagged_pressure = Some(lagged);
+    spec.solver.wall_normal_projection = Some(projected);
+    let mut w = world_of(&spec);
+    let mut at = (Real::NAN, Real::NAN);
+    w.run(
+        spec.end_time_s,
+        spec.output_interval_s,
+        &mut |w, s| {
+            if (s.time - 0.5).abs() < 1e-6 {
+                at.0 = w.outflow_mass();
+            }
+            if (s.time - 1.0).abs() < 1e-6 {
+                at.1 = w.outflow_mass();
+            }
+        },
+        &mut |_, _| {},
+    )
+    .expect("the funnel runs");
+    eprintln!(
+        "dt {max_dt}, lagged {lagged}, projected {projected}: {:.2} kg at 0.5 s, {:.2} kg at 1.0 s",
+        at.0, at.1
+    );
+    at
+}
+
+fn converges(lagged: bool, projected: bool) {
+    let coarse = mass_out(0.005, lagged, projected);
+    let fine = mass_out(0.00125, lagged, projected);
+    for (c, f) in [(coarse.0, fine.0), (coarse.1, fine.1)] {
+        let d = (c - f).abs() / f;
+        assert!(
+            d < 0.02,
+            "5 ms {c:.3} kg vs 1.25 ms {f:.3} kg: {:.1} %",
+            100.0 * d
+        );
+    }
+}
+
+#[test]
+fn lagged_pressure_with_wall_projection_converges_in_dt() {
+    converges(true, true);
+}
+
+#[test]
+#[ignore = "the default split does not converge in dt at a stiff viscosity (stop 22: 4.77 vs \
+            4.22 kg at 0.5 s)"]
+fn default_split_converges_in_dt() {
+    converges(false, false);
+}
