@@ -253,6 +253,10 @@ pub struct SolverSpec {
     /// none; see `sph::setup::SolverParams::rheology_pressure_filter_s`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rheology_pressure_filter_s: Option<Real>,
+    /// Linearise the wall-slip drag at the step's start velocity instead of the predicted one
+    /// (default false; see `sph::setup::SolverParams::slip_drag_from_start_velocity`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slip_drag_from_start_velocity: Option<bool>,
     /// DFSPH: tolerance of the average relative density error (default 5e-4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_tolerance: Option<Real>,

@@ -104,6 +104,9 @@ impl SceneSpec {
             rheology_pressure_filter_s: s
                 .rheology_pressure_filter_s
                 .or(d.rheology_pressure_filter_s),
+            slip_drag_from_start_velocity: s
+                .slip_drag_from_start_velocity
+                .unwrap_or(d.slip_drag_from_start_velocity),
         })
     }
 

@@ -311,6 +311,16 @@ pub struct SolverParams {
     /// average p_bar += min(dt / tau, 1) (p - p_bar): a filter in physical time, the same at
     /// any dt. An assumption of calib's, not the paper's.
     pub rheology_pressure_filter_s: Option<Real>,
+    /// Where the wall-slip drag is linearised (default false: at the predicted velocity v*,
+    /// after the body force and the pressure, stops 1-21). The drag coefficient
+    /// eta_s + tau_sy / max(|v_t|, v_c) taken at v* sees one step of acceleration dt a more
+    /// than the solution, so the friction the solve applies is tau_sy |v| / (|v| + dt a): below
+    /// the slip yield stress a block creeps at a speed that grows with dt (stop 22: 5.25e-3
+    /// m/s on the test incline at 5 ms, exactly the root of tau_w = (eta_s + tau_sy / (v + dt g
+    /// sin a)) v, where the law allows 0.7e-3; the dummy walls' corrugation friction hid it
+    /// until the wall-normal projection took that away). With true the coefficient is taken at
+    /// the step's start velocity v^n, which a steady slide or creep shares with the solution.
+    pub slip_drag_from_start_velocity: bool,
 }
 
 impl Default for SolverParams {
@@ -327,6 +337,7 @@ impl Default for SolverParams {
             lagged_pressure: false,
             rheology_iterations: 1,
             rheology_pressure_filter_s: None,
+            slip_drag_from_start_velocity: false,
         }
     }
 }

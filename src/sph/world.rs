@@ -106,6 +106,8 @@ pub struct World {
     pressure_mean: ScalarWarm,
     /// The rheology state at the step's start (`rheology_iterations` > 1).
     scratch_state: Vec<super::rheology::StateSlots>,
+    /// The step's start velocity (`slip_drag_from_start_velocity`).
+    scratch_vn: Vec<Vec3>,
     // state
     pub fluid: Fluid,
     time: Real,
@@ -248,6 +250,7 @@ impl World {
             scratch_dv: Vec::new(),
             scratch_impulse: Vec::new(),
             scratch_state: Vec::new(),
+            scratch_vn: Vec::new(),
             fluid,
             cells: CellIndex::default(),
             fluid_pairs: PairList::default(),
@@ -325,6 +328,10 @@ impl World {
         // divergence-free body force (Poiseuille) passes the pressure solve untouched, so
         // steady shear flows keep the exact balance -L v = G.
         timed(&mut c.rheology, || self.update_rheology(dt));
+        if self.params.slip_drag_from_start_velocity {
+            self.scratch_vn.clear();
+            self.scratch_vn.extend_from_slice(&self.fluid.v);
+        }
         self.apply_body_force(dt);
         let (pres, vit) = if self.params.lagged_pressure {
             self.lagged_pressure_split(dt, &mut c)

@@ -69,6 +69,9 @@ pub struct SlipInputs<'a> {
     pub density: &'a [Real],
     /// Predicted velocity v*, m/s.
     pub velocity: &'a [Vec3],
+    /// The velocity the drag coefficient is linearised at (v*, or the step's start velocity:
+    /// `SolverParams::slip_drag_from_start_velocity`), m/s.
+    pub slip_velocity: &'a [Vec3],
     pub dt: Real,
     /// [`wall_weight_length`], m.
     pub ell: Real,
@@ -178,7 +181,8 @@ pub fn drag_blocks(inp: &SlipInputs<'_>, law: &WallLaw, out: &mut Vec<SlipBlock>
                 }
                 let nv = nrm * (1.0 / len);
                 let v = inp.velocity[i];
-                let vt = v - nv * v.dot(nv);
+                let vs = inp.slip_velocity[i];
+                let vt = vs - nv * vs.dot(nv);
                 let area = omega * inp.mass / inp.density[i] / inp.ell;
                 *slot = SlipBlock {
                     normal: nv,

@@ -195,6 +195,11 @@ impl World {
                 mass: self.mass,
                 density: &self.fluid.rho,
                 velocity: &self.fluid.v,
+                slip_velocity: if self.params.slip_drag_from_start_velocity {
+                    &self.scratch_vn
+                } else {
+                    &self.fluid.v
+                },
                 dt,
                 ell: self.viscosity.wall_ell,
                 position: &self.fluid.x,
