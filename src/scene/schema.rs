@@ -257,6 +257,10 @@ pub struct SolverSpec {
     /// (default false; see `sph::setup::SolverParams::slip_drag_from_start_velocity`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slip_drag_from_start_velocity: Option<bool>,
+    /// With `lagged_pressure`: the strain rate from the velocity before the pressure correction
+    /// (default false; see `sph::setup::SolverParams::rheology_from_viscous_velocity`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rheology_from_viscous_velocity: Option<bool>,
     /// DFSPH: tolerance of the average relative density error (default 5e-4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_tolerance: Option<Real>,

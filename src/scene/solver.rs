@@ -107,6 +107,9 @@ impl SceneSpec {
             slip_drag_from_start_velocity: s
                 .slip_drag_from_start_velocity
                 .unwrap_or(d.slip_drag_from_start_velocity),
+            rheology_from_viscous_velocity: s
+                .rheology_from_viscous_velocity
+                .unwrap_or(d.rheology_from_viscous_velocity),
         })
     }
 

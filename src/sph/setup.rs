@@ -321,6 +321,13 @@ pub struct SolverParams {
     /// until the wall-normal projection took that away). With true the coefficient is taken at
     /// the step's start velocity v^n, which a steady slide or creep shares with the solution.
     pub slip_drag_from_start_velocity: bool,
+    /// With `lagged_pressure`: the rheology's strain rate from the last step's velocity right
+    /// after its viscosity solve (which saw the lagged pressure), before its pressure
+    /// correction (default false: the step's start velocity). The pressure's step-to-step change dt (a_p^new - a_p^old) reaches the start
+    /// velocity unfiltered by the viscosity; its gradient is noise to a regularised
+    /// yield-stress law (stop 22: the Bingham film's effective yield stress 0.72 of tau_0 at
+    /// 2.5 mm with lagged pressure, 0.97 without).
+    pub rheology_from_viscous_velocity: bool,
 }
 
 impl Default for SolverParams {
@@ -338,6 +345,7 @@ impl Default for SolverParams {
             rheology_iterations: 1,
             rheology_pressure_filter_s: None,
             slip_drag_from_start_velocity: false,
+            rheology_from_viscous_velocity: false,
         }
     }
 }

@@ -104,6 +104,9 @@ pub struct World {
     /// The moving average of the pressure the rheology reads, Pa
     /// ([`SolverParams::rheology_pressure_filter_s`]; moves with the particles).
     pressure_mean: ScalarWarm,
+    /// The last step's velocity after its viscosity solve, before its pressure correction
+    /// ([`SolverParams::rheology_from_viscous_velocity`]; moves with the particles).
+    viscous_velocity: VectorWarm,
     /// The rheology state at the step's start (`rheology_iterations` > 1).
     scratch_state: Vec<super::rheology::StateSlots>,
     /// The step's start velocity (`slip_drag_from_start_velocity`).
@@ -218,7 +221,9 @@ impl World {
         );
         let pressure_lag = fluid.register_vector();
         let pressure_mean = fluid.register_scalar();
+        let viscous_velocity = fluid.register_vector();
         let w = World {
+            viscous_velocity,
             pressure_mean,
             pressure_lag,
             kernel,
@@ -327,7 +332,10 @@ impl World {
         // 10 % in a 0.1 m column at 50 Pa s), an artefact of the split, not physics. A
         // divergence-free body force (Poiseuille) passes the pressure solve untouched, so
         // steady shear flows keep the exact balance -L v = G.
-        timed(&mut c.rheology, || self.update_rheology(dt));
+        let viscous = self.params.lagged_pressure
+            && self.params.rheology_from_viscous_velocity
+            && self.steps > 0;
+        timed(&mut c.rheology, || self.update_rheology(dt, viscous));
         if self.params.slip_drag_from_start_velocity {
             self.scratch_vn.clear();
             self.scratch_vn.extend_from_slice(&self.fluid.v);
@@ -435,9 +443,14 @@ impl World {
             // the rheology at the velocity the viscosity left, from the step's start state;
             // then the viscosity again from the step's start velocity
             self.fluid.state.copy_from_slice(&self.scratch_state);
-            timed(&mut c.rheology, || self.update_rheology(dt));
+            timed(&mut c.rheology, || self.update_rheology(dt, false));
             self.fluid.v.copy_from_slice(&self.scratch_dv);
             vit += timed(&mut c.viscosity, || self.viscosity_solve(dt));
+        }
+        if self.params.rheology_from_viscous_velocity {
+            let hv = self.viscous_velocity;
+            let f = &mut self.fluid;
+            f.warm.vector_mut(hv).copy_from_slice(&f.v);
         }
         let f = &mut self.fluid;
         f.v.par_iter_mut()

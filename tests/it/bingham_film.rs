@@ -141,3 +141,22 @@ fn bingham_film_yield_stress_converges_laplacian() {
 fn bingham_film_yield_stress_converges_stress_divergence_deferred() {
     converges("viscosity_operator = \"stress_divergence_deferred\"");
 }
+
+/// With the lagged-pressure split (stop 22) the strain rate must come from the velocity the
+/// viscosity solve left (`rheology_from_viscous_velocity`): the step's start velocity carries
+/// the pressure's step-to-step change unfiltered, noise that yields the regularised plug.
+/// Measured (`calib sim`, default operator): tau_0,eff/tau_0 0.839 / 0.918 at 5 / 2.5 mm
+/// (without the lagged split 0.876 / 0.966).
+#[test]
+fn bingham_film_yield_stress_converges_with_lagged_pressure() {
+    converges("lagged_pressure = true\nrheology_from_viscous_velocity = true");
+}
+
+/// The record of why: the lagged split with the strain rate from the start velocity, 0.859 /
+/// 0.717 at 5 / 2.5 mm (stop 22, `calib sim`).
+#[test]
+#[ignore = "the lagged split's start velocity carries the pressure's noise into the strain rate \
+            (stop 22: tau_0,eff/tau_0 0.717 at 2.5 mm)"]
+fn bingham_film_yield_stress_converges_with_lagged_pressure_from_the_start_velocity() {
+    converges("lagged_pressure = true");
+}

@@ -88,7 +88,7 @@ impl World {
         dt: Real,
     ) -> Vec<(u32, Vec3)> {
         self.neighbor_search();
-        self.update_rheology(dt);
+        self.update_rheology(dt, false);
         strain_rate::strain_operator(&strain_inputs!(self), &mut self.viscosity.strain_op);
         let x: Vec<Vec3> = self.fluid.x.iter().map(|&p| v(p)).collect();
         let sys = StressSystem {

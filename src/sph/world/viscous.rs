@@ -113,7 +113,9 @@ impl World {
     }
 
     /// Strain rate, wall distance and apparent viscosity per particle (the rheology plug-in).
-    pub(super) fn update_rheology(&mut self, dt: Real) {
+    /// With `viscous`, the strain rate from the last step's velocity before its pressure
+    /// correction ([`SolverParams::rheology_from_viscous_velocity`]).
+    pub(super) fn update_rheology(&mut self, dt: Real, viscous: bool) {
         self.update_wall_distance();
         let mut d_tensor = std::mem::take(&mut self.scratch_strain);
         let deferred = match self.params.viscosity.operator {
@@ -123,11 +125,21 @@ impl World {
         if deferred.is_some() {
             // the full gradients (the correction needs them), D_i their symmetric parts
             let lg = &mut self.viscosity.gradient;
-            strain_rate::velocity_gradients(&strain_inputs!(self), &self.fluid.v, lg);
+            let v = if viscous {
+                self.fluid.warm.vector(self.viscous_velocity)
+            } else {
+                &self.fluid.v
+            };
+            strain_rate::velocity_gradients(&strain_inputs!(self), v, lg);
             d_tensor.clear();
             d_tensor.par_extend(lg.par_iter().map(Sym3::sym_of));
         } else {
-            strain_rate::strain_rates(&strain_inputs!(self), &self.fluid.v, &mut d_tensor);
+            let v = if viscous {
+                self.fluid.warm.vector(self.viscous_velocity)
+            } else {
+                &self.fluid.v
+            };
+            strain_rate::strain_rates(&strain_inputs!(self), v, &mut d_tensor);
         }
         let rh = self.rheology.as_ref();
         let (time, rho0) = (self.time, self.rest_density);
