@@ -99,14 +99,15 @@ pub struct World {
     scratch_dv: Vec<Vec3>,
     scratch_impulse: Vec<Vec3>,
     /// The last step's pressure acceleration per particle, m/s^2
-    /// ([`SolverParams::lagged_pressure`]; moves with the particles).
-    pressure_lag: VectorWarm,
+    /// ([`SolverParams::lagged_pressure`]; moves with the particles). The optional warm arrays
+    /// are registered only when their option is on, so no step permutes an unused one.
+    pressure_lag: Option<VectorWarm>,
     /// The moving average of the pressure the rheology reads, Pa
     /// ([`SolverParams::rheology_pressure_filter_s`]; moves with the particles).
-    pressure_mean: ScalarWarm,
+    pressure_mean: Option<ScalarWarm>,
     /// The last step's velocity after its viscosity solve, before its pressure correction
     /// ([`SolverParams::rheology_from_viscous_velocity`]; moves with the particles).
-    viscous_velocity: VectorWarm,
+    viscous_velocity: Option<VectorWarm>,
     /// The rheology state at the step's start (`rheology_iterations` > 1).
     scratch_state: Vec<super::rheology::StateSlots>,
     /// The step's start velocity (`slip_drag_from_start_velocity`).
@@ -219,9 +220,14 @@ impl World {
             &setup.params.viscosity.wall_law,
             &mut fluid,
         );
-        let pressure_lag = fluid.register_vector();
-        let pressure_mean = fluid.register_scalar();
-        let viscous_velocity = fluid.register_vector();
+        let p = &setup.params;
+        let pressure_lag = p.lagged_pressure.then(|| fluid.register_vector());
+        let pressure_mean = p
+            .rheology_pressure_filter_s
+            .is_some()
+            .then(|| fluid.register_scalar());
+        let viscous_velocity = (p.lagged_pressure && p.rheology_from_viscous_velocity)
+            .then(|| fluid.register_vector());
         let w = World {
             viscous_velocity,
             pressure_mean,
@@ -326,23 +332,22 @@ impl World {
         timed(&mut c.neighbors, || self.neighbor_search());
         let div = timed(&mut c.divergence, || self.divergence_solve(last_dt));
         let dt = self.time_step(target, last_dt)?;
-        // Operator splitting: body force, then pressure, then viscosity. The pressure sees the
+        // Operator splitting (the default; `lagged_pressure` is the other): body force, then
+        // pressure, then viscosity. The pressure sees the
         // body force first, so a resting column is carried by pressure alone; had the implicit
         // viscosity seen v + g dt first, no-slip walls would take part of the weight (about
         // 10 % in a 0.1 m column at 50 Pa s), an artefact of the split, not physics. A
         // divergence-free body force (Poiseuille) passes the pressure solve untouched, so
         // steady shear flows keep the exact balance -L v = G.
-        let viscous = self.params.lagged_pressure
-            && self.params.rheology_from_viscous_velocity
-            && self.steps > 0;
+        let viscous = self.viscous_velocity.is_some() && self.steps > 0;
         timed(&mut c.rheology, || self.update_rheology(dt, viscous));
         if self.params.slip_drag_from_start_velocity {
             self.scratch_vn.clear();
             self.scratch_vn.extend_from_slice(&self.fluid.v);
         }
         self.apply_body_force(dt);
-        let (pres, vit) = if self.params.lagged_pressure {
-            self.lagged_pressure_split(dt, &mut c)
+        let (pres, vit) = if let Some(h) = self.pressure_lag {
+            self.lagged_pressure_split(h, dt, &mut c)
         } else {
             self.pressure_first_split(dt, &mut c)
         };
@@ -412,11 +417,11 @@ impl World {
 
     /// [`SolverParams::rheology_pressure_filter_s`]: p_bar += min(dt / tau, 1) (p - p_bar).
     fn filter_pressure(&mut self, dt: Real) {
-        if let Some(tau) = self.params.rheology_pressure_filter_s {
+        if let (Some(tau), Some(h)) = (self.params.rheology_pressure_filter_s, self.pressure_mean) {
             let w = (dt / tau).min(1.0);
             let f = &mut self.fluid;
             f.warm
-                .scalar_mut(self.pressure_mean)
+                .scalar_mut(h)
                 .par_iter_mut()
                 .zip(f.p.par_iter())
                 .for_each(|(m, &p)| *m += w * (p - *m));
@@ -425,8 +430,12 @@ impl World {
 
     /// [`SolverParams::lagged_pressure`]: v += dt a_p; viscosity; v -= dt a_p; the pressure;
     /// a_p = its impulse over dt.
-    fn lagged_pressure_split(&mut self, dt: Real, c: &mut Counters) -> (SolveStats, usize) {
-        let h = self.pressure_lag;
+    fn lagged_pressure_split(
+        &mut self,
+        h: VectorWarm,
+        dt: Real,
+        c: &mut Counters,
+    ) -> (SolveStats, usize) {
         let f = &mut self.fluid;
         f.v.par_iter_mut()
             .zip(f.warm.vector(h).par_iter())
@@ -447,8 +456,7 @@ impl World {
             self.fluid.v.copy_from_slice(&self.scratch_dv);
             vit += timed(&mut c.viscosity, || self.viscosity_solve(dt));
         }
-        if self.params.rheology_from_viscous_velocity {
-            let hv = self.viscous_velocity;
+        if let Some(hv) = self.viscous_velocity {
             let f = &mut self.fluid;
             f.warm.vector_mut(hv).copy_from_slice(&f.v);
         }

@@ -122,32 +122,25 @@ impl World {
             ViscosityOperator::StressDivergenceDeferred { stabilisation } => Some(stabilisation),
             _ => None,
         };
+        let v = match self.viscous_velocity {
+            Some(h) if viscous => self.fluid.warm.vector(h),
+            _ => &self.fluid.v,
+        };
         if deferred.is_some() {
             // the full gradients (the correction needs them), D_i their symmetric parts
             let lg = &mut self.viscosity.gradient;
-            let v = if viscous {
-                self.fluid.warm.vector(self.viscous_velocity)
-            } else {
-                &self.fluid.v
-            };
             strain_rate::velocity_gradients(&strain_inputs!(self), v, lg);
             d_tensor.clear();
             d_tensor.par_extend(lg.par_iter().map(Sym3::sym_of));
         } else {
-            let v = if viscous {
-                self.fluid.warm.vector(self.viscous_velocity)
-            } else {
-                &self.fluid.v
-            };
             strain_rate::strain_rates(&strain_inputs!(self), v, &mut d_tensor);
         }
         let rh = self.rheology.as_ref();
         let (time, rho0) = (self.time, self.rest_density);
         let f = &mut self.fluid;
-        let pressure: &[Real] = if self.params.rheology_pressure_filter_s.is_some() {
-            f.warm.scalar(self.pressure_mean)
-        } else {
-            &f.p
+        let pressure: &[Real] = match self.pressure_mean {
+            Some(h) => f.warm.scalar(h),
+            None => &f.p,
         };
         f.mu.par_iter_mut()
             .zip(f.shear_rate.par_iter_mut())
