@@ -5,7 +5,7 @@ use super::pick;
 use super::runner::run_scene;
 use crate::concrete::request::{CaseRequest, SimJob};
 use crate::concrete::{ensemble, files, ConcreteCase, DeltaN, Material, Outcome, RestraintMode};
-use crate::scene::schema::{ViscosityOperatorKind, ViscosityPreconditionerKind};
+use crate::scene::schema::{ViscosityOperatorKind, ViscosityPreconditionerKind, WallPressureKind};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -65,6 +65,10 @@ pub struct ConcreteArgs {
     /// refinement").
     #[arg(long)]
     pub density_tension: bool,
+    /// The pressure of the walls' dummy particles (default: the solver's, mirror):
+    /// hydrostatic or relative extrapolate it into the wall (`[solver] wall_pressure`).
+    #[arg(long, value_parser = pick::<WallPressureKind>())]
+    pub wall_pressure: Option<WallPressureKind>,
 }
 
 impl ConcreteArgs {
@@ -87,6 +91,7 @@ impl ConcreteArgs {
             viscosity_preconditioner: self.viscosity_preconditioner,
             max_dt_s: self.max_dt,
             density_tension: self.density_tension,
+            wall_pressure: self.wall_pressure,
         }
     }
 }

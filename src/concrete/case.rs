@@ -132,6 +132,11 @@ pub struct ConcreteCase {
     /// so from the case key) when not set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_tension: Option<bool>,
+    /// The wall's dummy-particle pressure (default: the solver's, mirror;
+    /// `sph::setup::WallPressure`); absent from the JSON (and so from the case key) when not
+    /// set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_pressure: Option<crate::scene::schema::WallPressureKind>,
 }
 
 /// What a case run gives back, on the output grid (every 0.1 s from the gate opening).
@@ -327,6 +332,7 @@ impl ConcreteCase {
             jitter: None,
             max_dt_s: None,
             density_tension: None,
+            wall_pressure: None,
         }
     }
 
@@ -388,6 +394,9 @@ impl ConcreteCase {
         }
         if let Some(t) = self.density_tension {
             s.solver.density_tension = Some(t);
+        }
+        if let Some(w) = self.wall_pressure {
+            s.solver.wall_pressure = Some(w);
         }
         s.fluid.jitter = self.jitter;
         s.validate().map_err(CaseError::from)?;

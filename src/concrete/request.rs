@@ -47,6 +47,8 @@ pub struct CaseRequest {
     /// DFSPH's density solve with tension (interior particles may pull: the rule of stops
     /// 1-19, not converged in the time step in the V-funnel).
     pub density_tension: bool,
+    /// The wall's dummy-particle pressure (default: the solver's).
+    pub wall_pressure: Option<crate::scene::schema::WallPressureKind>,
 }
 
 /// A request that does not describe a case; the message says which option is at fault.
@@ -210,6 +212,7 @@ impl CaseRequest {
         if self.density_tension {
             case.density_tension = Some(true);
         }
+        case.wall_pressure = self.wall_pressure;
         case.scene().map_err(|e| bad(format!("{test}: {e}")))?;
         Ok(case)
     }

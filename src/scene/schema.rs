@@ -10,7 +10,9 @@ use crate::sph::Real;
 use serde::{Deserialize, Serialize};
 
 pub use super::solid_kinds::{Axis, Face, SolidSpec};
-pub use super::solver_kinds::{IntegratorKind, ViscosityOperatorKind, ViscosityPreconditionerKind};
+pub use super::solver_kinds::{
+    IntegratorKind, ViscosityOperatorKind, ViscosityPreconditionerKind, WallPressureKind,
+};
 
 /// A 3-vector as written in the file, `[x, y, z]`.
 pub type V3 = [Real; 3];
@@ -261,6 +263,10 @@ pub struct SolverSpec {
     /// (default false; see `sph::setup::SolverParams::rheology_from_viscous_velocity`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rheology_from_viscous_velocity: Option<bool>,
+    /// The pressure of the wall's dummy particles: "mirror" (default), "hydrostatic" or
+    /// "relative" (see `sph::setup::WallPressure`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_pressure: Option<WallPressureKind>,
     /// DFSPH: tolerance of the average relative density error (default 5e-4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_tolerance: Option<Real>,

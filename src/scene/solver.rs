@@ -5,11 +5,11 @@ use super::geometry::Domain;
 use super::primitives::v3;
 use super::schema::{
     IntegratorKind, SceneSpec, SlipWallStrainRate, SolverSpec, StopSpec, ViscosityOperatorKind,
-    ViscosityPreconditionerKind,
+    ViscosityPreconditionerKind, WallPressureKind,
 };
 use crate::sph::{
     DfsphParams, Integrator, Real, SolverParams, StopConditions, ViscosityOperator,
-    ViscosityParams, ViscosityPreconditioner, WallLaw, WcsphParams,
+    ViscosityParams, ViscosityPreconditioner, WallLaw, WallPressure, WcsphParams,
 };
 
 /// Default delta-SPH coefficient [Molteni2009].
@@ -110,6 +110,12 @@ impl SceneSpec {
             rheology_from_viscous_velocity: s
                 .rheology_from_viscous_velocity
                 .unwrap_or(d.rheology_from_viscous_velocity),
+            wall_pressure: match s.wall_pressure {
+                None => d.wall_pressure,
+                Some(WallPressureKind::Mirror) => WallPressure::Mirror,
+                Some(WallPressureKind::Hydrostatic) => WallPressure::Hydrostatic,
+                Some(WallPressureKind::Relative) => WallPressure::Relative,
+            },
         })
     }
 

@@ -31,6 +31,19 @@ pub enum ViscosityOperatorKind {
     StressDivergenceDeferred,
 }
 
+/// `[solver] wall_pressure` (see `sph::setup::WallPressure`).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum WallPressureKind {
+    /// p_b = p_i (the default).
+    #[default]
+    Mirror,
+    /// p_b = p_i + rho0 g . (x_b - x_i) [Adami2012].
+    Hydrostatic,
+    /// p_b = p_i + rho0 (g - a_i) . (x_b - x_i), a_i the particle's last-step acceleration.
+    Relative,
+}
+
 /// `[solver] viscosity_preconditioner`.
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
@@ -78,6 +91,28 @@ impl crate::choice::Choice for ViscosityPreconditionerKind {
                 "two-level",
                 "Block Jacobi plus an aggregate coarse-grid correction \
                  (`[solver] viscosity_preconditioner`)",
+            ),
+        ]
+    }
+}
+
+impl crate::choice::Choice for WallPressureKind {
+    fn choices() -> Vec<(WallPressureKind, &'static str, &'static str)> {
+        vec![
+            (
+                WallPressureKind::Mirror,
+                "mirror",
+                "The fluid particle's own pressure (the solver's default)",
+            ),
+            (
+                WallPressureKind::Hydrostatic,
+                "hydrostatic",
+                "Extrapolated into the wall with rho0 g (Adami et al. 2012)",
+            ),
+            (
+                WallPressureKind::Relative,
+                "relative",
+                "Extrapolated with rho0 (g - a), a the particle's last-step acceleration",
             ),
         ]
     }

@@ -328,6 +328,33 @@ pub struct SolverParams {
     /// yield-stress law (stop 22: the Bingham film's effective yield stress 0.72 of tau_0 at
     /// 2.5 mm with lagged pressure, 0.97 without).
     pub rheology_from_viscous_velocity: bool,
+    /// The pressure the wall's dummy particles carry in the pressure force (default
+    /// [`WallPressure::Mirror`]: the fluid particle's own, stops 1-22).
+    pub wall_pressure: WallPressure,
+}
+
+/// The pressure of a wall's dummy particle b seen by fluid particle i.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum WallPressure {
+    /// p_b = p_i (pressure mirroring [Akinci2012]; the default). A linear pressure field is
+    /// then not balanced next to a wall tangential to its gradient: the fluid's share of the
+    /// kernel is truncated and the mirrored constant p_b adds nothing along the wall, so the
+    /// particles beside a side wall of a resting column lack part of their support.
+    #[default]
+    Mirror,
+    /// p_b = p_i + rho0 g . (x_b - x_i): the pressure extrapolated into the wall with the
+    /// momentum balance of fluid at rest relative to a wall at rest (Adami, Hu & Adams 2012,
+    /// J. Comput. Phys. 231, 7057, Eq. 27 with one fluid neighbour). The extra term does not
+    /// depend on the pressure, so it is a force per particle computed once a step, added with
+    /// the body force: a_i += -sum_b V_b (g . (x_b - x_i)) gradW_ib. A hydrostatic field is then
+    /// balanced to first order at every particle (fluid and wall shares of the kernel's first
+    /// moment add up to the identity). Assumes static walls and fluid at rest near them.
+    Hydrostatic,
+    /// As `Hydrostatic` with g - a_i in place of g, a_i the particle's acceleration over the
+    /// last step ((v^n - v^(n-1)) / dt^(n-1), the step's start velocities): Adami's
+    /// extrapolation with the fluid's own acceleration, so a particle falling freely beside a
+    /// free-slip wall (a_i = g) is not held up by it. Static walls. An assumption of calib's.
+    Relative,
 }
 
 impl Default for SolverParams {
@@ -346,6 +373,7 @@ impl Default for SolverParams {
             rheology_pressure_filter_s: None,
             slip_drag_from_start_velocity: false,
             rheology_from_viscous_velocity: false,
+            wall_pressure: WallPressure::Mirror,
         }
     }
 }

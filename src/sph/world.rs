@@ -112,6 +112,13 @@ pub struct World {
     scratch_state: Vec<super::rheology::StateSlots>,
     /// The step's start velocity (`slip_drag_from_start_velocity`).
     scratch_vn: Vec<Vec3>,
+    /// The last step's start velocity ([`WallPressure::Relative`]; moves with the particles).
+    start_velocity: Option<VectorWarm>,
+    /// The acceleration g'_i that this step's wall pressure extrapolation used per particle
+    /// (empty with [`WallPressure::Mirror`]); [`World::pressure_force_on`] reads it.
+    wall_gravity: Vec<Vec3>,
+    /// This step's extrapolated wall pressure acceleration per particle.
+    scratch_wall_accel: Vec<Vec3>,
     // state
     pub fluid: Fluid,
     time: Real,
@@ -228,7 +235,12 @@ impl World {
             .then(|| fluid.register_scalar());
         let viscous_velocity = (p.lagged_pressure && p.rheology_from_viscous_velocity)
             .then(|| fluid.register_vector());
+        let start_velocity =
+            (p.wall_pressure == WallPressure::Relative).then(|| fluid.register_vector());
         let w = World {
+            start_velocity,
+            wall_gravity: Vec::new(),
+            scratch_wall_accel: Vec::new(),
             viscous_velocity,
             pressure_mean,
             pressure_lag,
@@ -330,6 +342,7 @@ impl World {
         self.update_solids();
         let mut c = std::mem::take(&mut self.counters);
         timed(&mut c.neighbors, || self.neighbor_search());
+        self.wall_pressure_gravity(last_dt);
         let div = timed(&mut c.divergence, || self.divergence_solve(last_dt));
         let dt = self.time_step(target, last_dt)?;
         // Operator splitting (the default; `lagged_pressure` is the other): body force, then
@@ -599,10 +612,20 @@ impl World {
         (m.max(0.0).sqrt(), i)
     }
 
-    /// v += dt g.
+    /// v += dt g (and the extrapolated wall pressure's acceleration, see
+    /// [`SolverParams::wall_pressure`]).
     fn apply_body_force(&mut self, dt: Real) {
         let g = self.gravity;
-        self.fluid.v.par_iter_mut().for_each(|v| *v += g * dt);
+        if self.wall_gravity.is_empty() {
+            self.fluid.v.par_iter_mut().for_each(|v| *v += g * dt);
+            return;
+        }
+        self.wall_pressure_acceleration();
+        self.fluid
+            .v
+            .par_iter_mut()
+            .zip(self.scratch_wall_accel.par_iter())
+            .for_each(|(v, &a)| *v += (g + a) * dt);
     }
 
     /// x += dt v; path length; periodic wrap; outlets; divergence checks.

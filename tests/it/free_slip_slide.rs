@@ -135,6 +135,11 @@ fn free_slip_slide_leaving_a_wall_with_divergence_tension_converges_in_dt() {
 /// A column of the same fluid in a vertical free-slip channel, periodic in z, 65 x 75 mm (the
 /// V-funnel's outlet) at 20 mm: nothing holds it, so it falls freely, v = g t.
 fn channel(max_dt: Real, projection: bool) -> String {
+    channel_with(max_dt, projection, "mirror")
+}
+
+/// The channel with `[solver] wall_pressure = wall_pressure`.
+fn channel_with(max_dt: Real, projection: bool, wall_pressure: &str) -> String {
     format!(
         r#"
 name = "free_slip_channel"
@@ -152,6 +157,7 @@ viscosity_pa_s_per_m = 0.0
 [solver]
 max_dt_s = {max_dt}
 wall_normal_projection = {projection}
+wall_pressure = "{wall_pressure}"
 [domain]
 min_m = [-0.1, -0.1, 0.0]
 max_m = [0.165, 0.175, 0.4]
@@ -171,7 +177,11 @@ max_m = [0.065, 0.075, 0.4]
 
 /// The column's mean downward speed after 0.2 s over g t.
 fn fall_ratio(max_dt: Real, projection: bool) -> Real {
-    let spec = scene_of(&channel(max_dt, projection));
+    fall_ratio_of(&channel(max_dt, projection))
+}
+
+fn fall_ratio_of(scene: &str) -> Real {
+    let spec = scene_of(scene);
     let mut w = world_of(&spec);
     w.run(
         spec.end_time_s,
@@ -204,5 +214,32 @@ fn free_slip_channel_column_falls_freely() {
 fn free_slip_channel_column_falls_freely_without_the_wall_projection() {
     let r = fall_ratio(5e-3, false);
     eprintln!("free-slip channel, unprojected: mean speed / (g t) = {r:.4}");
+    assert!((r - 1.0).abs() < 0.01, "mean speed {r} of g t");
+}
+
+/// With the wall pressure extrapolated with the particle's relative acceleration
+/// (`wall_pressure = "relative"`, see `hydrostatic::resting_column_with_extrapolated_wall_pressure`)
+/// a falling column is not held: g - a = 0 for it. Measured (stop 23): see the eprintln.
+#[test]
+fn free_slip_channel_column_falls_freely_with_relative_wall_pressure() {
+    for dt in [5e-3, 1.25e-3] {
+        let r = fall_ratio_of(&channel_with(dt, true, "relative"));
+        eprintln!(
+            "free-slip channel, relative wall pressure, dt = {dt}: mean speed / (g t) = {r:.4}"
+        );
+        assert!(
+            (r - 1.0).abs() < 0.01,
+            "mean speed {r} of g t with dt = {dt}"
+        );
+    }
+}
+
+/// The record of why the extrapolation uses g - a: with g alone (Adami's wall at rest) the side
+/// walls hold a falling column up.
+#[test]
+#[ignore = "the hydrostatic wall pressure holds a falling column beside a free-slip wall (stop 23)"]
+fn free_slip_channel_column_falls_freely_with_hydrostatic_wall_pressure() {
+    let r = fall_ratio_of(&channel_with(5e-3, true, "hydrostatic"));
+    eprintln!("free-slip channel, hydrostatic wall pressure: mean speed / (g t) = {r:.4}");
     assert!((r - 1.0).abs() < 0.01, "mean speed {r} of g t");
 }

@@ -17,10 +17,28 @@ fn resting_column_has_hydrostatic_pressure_deferred_stress() {
     column(Some(ViscosityOperatorKind::StressDivergenceDeferred));
 }
 
+/// The same column with the wall pressure extrapolated into the walls with the particle's
+/// relative acceleration (`[solver] wall_pressure = "relative"`, Adami et al. 2012): beside a
+/// side wall the mirrored pressure adds nothing along the wall, so those particles lack part
+/// of their support (the kernel's fluid share is truncated); the extrapolated pressure supplies
+/// it. Measured at 5 mm (stop 23): bottom wall / bulk line / gradient -0.46 / -0.53 / -0.11 %
+/// of rho g H (mirror, the default: +1.80 / +1.67 / +1.96 %), held here to 1 %.
+#[test]
+fn resting_column_with_extrapolated_wall_pressure() {
+    let text = format!("{SCENE}\n[solver]\nwall_pressure = \"relative\"\n");
+    column_text(&text, None, 0.01);
+}
+
 fn column(operator: Option<ViscosityOperatorKind>) {
+    column_text(SCENE, operator, 0.03);
+}
+
+/// The column of `scene` at 5 mm: bottom wall pressure, the bulk line's bottom pressure and its
+/// gradient within `tol` (relative) of rho g H and rho g.
+fn column_text(scene: &str, operator: Option<ViscosityOperatorKind>, tol: Real) {
     // dx = 5 mm (20 x 20 x 40 particles). At the shipped 10 mm the same checks measure +5 %
     // (wall) and +3.8 % (extrapolated): the error halves per halving of dx (+1.1 %, +0.8 % here).
-    let mut spec = scene_of(SCENE).with_dx(0.005);
+    let mut spec = scene_of(scene).with_dx(0.005);
     spec.solver.viscosity_operator = operator;
     let mut w = world_of(&spec);
     let (rho0, g) = (2300.0, 9.81);
@@ -78,16 +96,16 @@ fn column(operator: Option<ViscosityOperatorKind>) {
     let p_wall = -wall_fz / count as Real / (0.1 * 0.1);
     eprintln!("bottom wall pressure {p_wall:.1} Pa vs rho g H {expected:.1} Pa");
     assert!(
-        (p_wall - expected).abs() < 0.03 * expected,
+        (p_wall - expected).abs() < tol * expected,
         "bottom wall pressure {p_wall} vs {expected}"
     );
     eprintln!("bottom pressure {p_bottom:.1} Pa vs rho g H {expected:.1} Pa; gradient {slope:.1} vs {:.1}; density error {max_err:.2e}", -rho0 * g);
     assert!(
-        (p_bottom - expected).abs() < 0.03 * expected,
+        (p_bottom - expected).abs() < tol * expected,
         "bottom pressure {p_bottom} vs {expected}"
     );
     assert!(
-        (slope + rho0 * g).abs() < 0.03 * rho0 * g,
+        (slope + rho0 * g).abs() < tol * rho0 * g,
         "pressure gradient {slope}"
     );
 }

@@ -31,7 +31,8 @@ impl World {
     /// Pressure force (N) that the fluid exerted on the boundary particles selected by
     /// `select(position, solid index)` in the last step: the reaction of the wall term of the
     /// pressure acceleration (mirror weight 2 of the DFSPH solvers, kappa of both solvers), or
-    /// of the WCSPH boundary pressure term. Divided by the wall area it is the wall pressure.
+    /// of the WCSPH boundary pressure term; with an extrapolated wall pressure
+    /// ([`SolverParams::wall_pressure`]) its extra term too. Divided by the wall area it is the wall pressure.
     pub fn pressure_force_on(&self, select: &dyn Fn(Vec3, u32) -> bool) -> Vec3 {
         let f = &self.fluid;
         let bv = &self.boundary.volume;
@@ -54,6 +55,11 @@ impl World {
                         let g = nb.x[q] * (m * w * k * bv[b] * nb.gf[q]);
                         let nv = if project { normals[b] } else { Vec3::ZERO };
                         total += if nv == Vec3::ZERO { g } else { nv * g.dot(nv) };
+                        if let Some(gi) = self.wall_gravity.get(i) {
+                            // the extrapolated wall pressure's part (`wall_pressure`), whole
+                            let x = nb.x[q];
+                            total -= x * (m * bv[b] * nb.gf[q] * gi.dot(x));
+                        }
                     }
                 }
             }

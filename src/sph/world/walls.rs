@@ -4,6 +4,57 @@
 use super::*;
 
 impl World {
+    /// [`SolverParams::wall_pressure`]: the acceleration g'_i each particle's extrapolated wall
+    /// pressure uses this step (g, or g minus the particle's acceleration over the last step,
+    /// from the step's start velocities), after the neighbour search's permutation.
+    pub(super) fn wall_pressure_gravity(&mut self, last_dt: Real) {
+        let g = self.gravity;
+        let n = self.fluid.len();
+        self.wall_gravity.clear();
+        match self.params.wall_pressure {
+            WallPressure::Mirror => {}
+            WallPressure::Hydrostatic => self.wall_gravity.resize(n, g),
+            WallPressure::Relative => {
+                let h = self.start_velocity.expect("registered with Relative");
+                let inv = if last_dt > 0.0 { 1.0 / last_dt } else { 0.0 };
+                let f = &mut self.fluid;
+                let (v, prev) = (&f.v, f.warm.vector(h));
+                self.wall_gravity
+                    .par_extend(v.par_iter().zip(prev.par_iter()).map(|(&v, &p)| {
+                        if inv > 0.0 {
+                            g - (v - p) * inv
+                        } else {
+                            g
+                        }
+                    }));
+                f.warm.vector_mut(h).copy_from_slice(&f.v);
+            }
+        }
+    }
+
+    /// The extrapolated wall pressure's acceleration, a_i = sum_b V_b (g'_i . x_ib) gradW_ib
+    /// (= -sum_b V_b (g'_i . (x_b - x_i)) gradW_ib; the full kernel gradient, not projected on
+    /// the wall normal: along a side wall this term is the support), into `scratch_wall_accel`.
+    pub(super) fn wall_pressure_acceleration(&mut self) {
+        let n = self.fluid.len();
+        self.scratch_wall_accel.resize(n, Vec3::ZERO);
+        let (gv, bv) = (&self.wall_gravity, &self.boundary.volume);
+        PairList::gather2(
+            &mut self.scratch_wall_accel,
+            &self.fluid_pairs,
+            &self.boundary_pairs,
+            |i, _, nb| {
+                let gi = gv[i];
+                let mut a = Vec3::ZERO;
+                for q in 0..nb.len() {
+                    let x = nb.x[q];
+                    a += x * (bv[nb.j[q] as usize] * nb.gf[q] * gi.dot(x));
+                }
+                a
+            },
+        );
+    }
+
     /// Gates: remove solids whose time has come, and rebuild the boundary.
     pub(super) fn update_solids(&mut self) {
         let mut changed = false;
