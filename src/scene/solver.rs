@@ -115,6 +115,7 @@ impl SceneSpec {
                 Some(WallPressureKind::Mirror) => WallPressure::Mirror,
                 Some(WallPressureKind::Hydrostatic) => WallPressure::Hydrostatic,
                 Some(WallPressureKind::Relative) => WallPressure::Relative,
+                Some(WallPressureKind::Pressure) => WallPressure::Pressure,
             },
         })
     }

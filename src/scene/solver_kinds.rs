@@ -42,6 +42,9 @@ pub enum WallPressureKind {
     Hydrostatic,
     /// p_b = p_i + rho0 (g - a_i) . (x_b - x_i), a_i the particle's last-step acceleration.
     Relative,
+    /// p_b = p_i - rho0 a_p,i . (x_b - x_i), a_p,i the particle's last-step pressure
+    /// acceleration.
+    Pressure,
 }
 
 /// `[solver] viscosity_preconditioner`.
@@ -113,6 +116,11 @@ impl crate::choice::Choice for WallPressureKind {
                 WallPressureKind::Relative,
                 "relative",
                 "Extrapolated with rho0 (g - a), a the particle's last-step acceleration",
+            ),
+            (
+                WallPressureKind::Pressure,
+                "pressure",
+                "Extrapolated with the particle's last-step pressure acceleration",
             ),
         ]
     }

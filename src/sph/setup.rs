@@ -354,7 +354,20 @@ pub enum WallPressure {
     /// last step ((v^n - v^(n-1)) / dt^(n-1), the step's start velocities): Adami's
     /// extrapolation with the fluid's own acceleration, so a particle falling freely beside a
     /// free-slip wall (a_i = g) is not held up by it. Static walls. An assumption of calib's.
+    /// Near a wall that carries the fluid's weight by shear (a slow wall layer whose pressure is
+    /// not hydrostatic) it adds a support the pressure does not have (stop 23: the V-funnel's
+    /// outflow time 33-56 % longer at 20 and 15 mm).
     Relative,
+    /// p_b = p_i - rho0 a_p,i . (x_b - x_i), a_p,i the particle's pressure acceleration over
+    /// the last step (its divergence and density solves' impulses over dt plus this term):
+    /// the pressure extrapolated with its own gradient, grad p / rho0 = -a_p, which is what
+    /// Adami's g - a stands for where no stress divergence acts. At rest it is
+    /// `Hydrostatic`, in a free fall zero, along a wall that carries the weight by shear
+    /// (grad p = 0 along it) zero along the wall. The fixed point is exact: with the fluid's
+    /// kernel share F and the wall's B = I - F, a_p = -F^T grad p / rho0 + B^T a_p gives a_p =
+    /// -grad p / rho0; the lag converges at the rate of B (about one half next to a wall).
+    /// An assumption of calib's.
+    Pressure,
 }
 
 impl Default for SolverParams {

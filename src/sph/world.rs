@@ -114,6 +114,11 @@ pub struct World {
     scratch_vn: Vec<Vec3>,
     /// The last step's start velocity ([`WallPressure::Relative`]; moves with the particles).
     start_velocity: Option<VectorWarm>,
+    /// The last step's pressure acceleration ([`WallPressure::Pressure`]; moves with the
+    /// particles), and this step's as it is summed.
+    pressure_accel: Option<VectorWarm>,
+    scratch_pacc: Vec<Vec3>,
+    scratch_pv: Vec<Vec3>,
     /// The acceleration g'_i that this step's wall pressure extrapolation used per particle
     /// (empty with [`WallPressure::Mirror`]); [`World::pressure_force_on`] reads it.
     wall_gravity: Vec<Vec3>,
@@ -237,8 +242,13 @@ impl World {
             .then(|| fluid.register_vector());
         let start_velocity =
             (p.wall_pressure == WallPressure::Relative).then(|| fluid.register_vector());
+        let pressure_accel =
+            (p.wall_pressure == WallPressure::Pressure).then(|| fluid.register_vector());
         let w = World {
             start_velocity,
+            pressure_accel,
+            scratch_pacc: Vec::new(),
+            scratch_pv: Vec::new(),
             wall_gravity: Vec::new(),
             scratch_wall_accel: Vec::new(),
             viscous_velocity,
@@ -343,7 +353,9 @@ impl World {
         let mut c = std::mem::take(&mut self.counters);
         timed(&mut c.neighbors, || self.neighbor_search());
         self.wall_pressure_gravity(last_dt);
+        self.track_pressure_start();
         let div = timed(&mut c.divergence, || self.divergence_solve(last_dt));
+        self.track_pressure_end(last_dt);
         let dt = self.time_step(target, last_dt)?;
         // Operator splitting (the default; `lagged_pressure` is the other): body force, then
         // pressure, then viscosity. The pressure sees the
@@ -365,6 +377,12 @@ impl World {
             self.pressure_first_split(dt, &mut c)
         };
         self.filter_pressure(dt);
+        if let Some(h) = self.pressure_accel {
+            self.fluid
+                .warm
+                .vector_mut(h)
+                .copy_from_slice(&self.scratch_pacc);
+        }
         let r = timed(&mut c.advect, || self.advect(dt));
         c.steps += 1;
         c.viscosity_iterations += vit as u64;
@@ -558,8 +576,39 @@ impl World {
 
     /// The pressure over dt: corrects the velocities, sets the pressures.
     fn pressure_solve(&mut self, dt: Real) -> SolveStats {
-        self.pressure
-            .pressure_stage(&stage!(self), &mut self.fluid, dt)
+        self.track_pressure_start();
+        let st = self
+            .pressure
+            .pressure_stage(&stage!(self), &mut self.fluid, dt);
+        self.track_pressure_end(dt);
+        st
+    }
+
+    /// [`WallPressure::Pressure`]: the velocity before a pressure stage.
+    fn track_pressure_start(&mut self) {
+        if self.pressure_accel.is_some() {
+            self.scratch_pv.clear();
+            self.scratch_pv.extend_from_slice(&self.fluid.v);
+        }
+    }
+
+    /// [`WallPressure::Pressure`]: adds the stage's impulse over `dt` to this step's pressure
+    /// acceleration (the divergence stage starts the sum).
+    fn track_pressure_end(&mut self, dt: Real) {
+        if self.pressure_accel.is_none() {
+            return;
+        }
+        let n = self.fluid.len();
+        if self.scratch_pacc.len() != n {
+            self.scratch_pacc.clear();
+            self.scratch_pacc.resize(n, Vec3::ZERO);
+        }
+        let inv = if dt > 0.0 { 1.0 / dt } else { 0.0 };
+        let (v, b) = (&self.fluid.v, &self.scratch_pv);
+        self.scratch_pacc
+            .par_iter_mut()
+            .zip(v.par_iter().zip(b.par_iter()))
+            .for_each(|(a, (&v, &b))| *a += (v - b) * inv);
     }
 
     /// A coupling pass's pressure correction over dt (see `SolverParams::coupling_iterations`).
@@ -626,6 +675,12 @@ impl World {
             .par_iter_mut()
             .zip(self.scratch_wall_accel.par_iter())
             .for_each(|(v, &a)| *v += (g + a) * dt);
+        if self.pressure_accel.is_some() {
+            self.scratch_pacc
+                .par_iter_mut()
+                .zip(self.scratch_wall_accel.par_iter())
+                .for_each(|(p, &a)| *p += a);
+        }
     }
 
     /// x += dt v; path length; periodic wrap; outlets; divergence checks.

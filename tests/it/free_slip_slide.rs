@@ -217,15 +217,16 @@ fn free_slip_channel_column_falls_freely_without_the_wall_projection() {
     assert!((r - 1.0).abs() < 0.01, "mean speed {r} of g t");
 }
 
-/// With the wall pressure extrapolated with the particle's relative acceleration
-/// (`wall_pressure = "relative"`, see `hydrostatic::resting_column_with_extrapolated_wall_pressure`)
-/// a falling column is not held: g - a = 0 for it. Measured (stop 23): see the eprintln.
+/// With the wall pressure extrapolated with its own gradient (`wall_pressure = "pressure"`,
+/// see `hydrostatic::resting_column_with_extrapolated_wall_pressure`) a falling column is not
+/// held: its pressure acceleration is zero. Measured (stop 23): 0.9911 / 1.0001 at 5 / 1.25 ms
+/// ("relative", g - a: 0.9916 / 0.9979); the first step extrapolates with g, nothing known yet.
 #[test]
-fn free_slip_channel_column_falls_freely_with_relative_wall_pressure() {
+fn free_slip_channel_column_falls_freely_with_extrapolated_wall_pressure() {
     for dt in [5e-3, 1.25e-3] {
-        let r = fall_ratio_of(&channel_with(dt, true, "relative"));
+        let r = fall_ratio_of(&channel_with(dt, true, "pressure"));
         eprintln!(
-            "free-slip channel, relative wall pressure, dt = {dt}: mean speed / (g t) = {r:.4}"
+            "free-slip channel, pressure-extrapolated walls, dt = {dt}: mean speed / (g t) = {r:.4}"
         );
         assert!(
             (r - 1.0).abs() < 0.01,

@@ -5,27 +5,25 @@ use calib::scene::schema::ViscosityOperatorKind;
 
 const SCENE: &str = include_str!("../../studies/scenes/hydrostatic.toml");
 
+/// With the default viscous operator, the deferred stress divergence (a fluid at rest has no
+/// stress, so the pressure alone carries the weight whatever the operator). Until stop 23 a
+/// second test ran the same column with that operator named explicitly: since it became the
+/// default the two ran the same bits (4593.7 Pa both), so it went, for the test below.
 #[test]
 fn resting_column_has_hydrostatic_pressure() {
     column(None);
 }
 
-/// The same column with the deferred stress-divergence viscosity: a fluid at rest has no
-/// stress, so the pressure alone carries the weight whatever the viscous operator.
-#[test]
-fn resting_column_has_hydrostatic_pressure_deferred_stress() {
-    column(Some(ViscosityOperatorKind::StressDivergenceDeferred));
-}
-
-/// The same column with the wall pressure extrapolated into the walls with the particle's
-/// relative acceleration (`[solver] wall_pressure = "relative"`, Adami et al. 2012): beside a
-/// side wall the mirrored pressure adds nothing along the wall, so those particles lack part
-/// of their support (the kernel's fluid share is truncated); the extrapolated pressure supplies
-/// it. Measured at 5 mm (stop 23): bottom wall / bulk line / gradient -0.46 / -0.53 / -0.11 %
-/// of rho g H (mirror, the default: +1.80 / +1.67 / +1.96 %), held here to 1 %.
+/// The same column with the pressure extrapolated into the walls with its own gradient
+/// (`[solver] wall_pressure = "pressure"`, after Adami et al. 2012): beside a side wall the
+/// mirrored pressure adds nothing along the wall, so those particles lack part of their support
+/// (the kernel's fluid share is truncated); the extrapolated pressure supplies it. Measured at
+/// 5 mm (stop 23), bottom wall / bulk line / gradient against rho g H and rho g: -0.49 / -0.51
+/// / +0.02 % with "pressure", -0.46 / -0.53 / -0.11 % with "relative", +1.80 / +1.67 / +1.96 %
+/// with "mirror" (the default); held here to 1 %.
 #[test]
 fn resting_column_with_extrapolated_wall_pressure() {
-    let text = format!("{SCENE}\n[solver]\nwall_pressure = \"relative\"\n");
+    let text = format!("{SCENE}\n[solver]\nwall_pressure = \"pressure\"\n");
     column_text(&text, None, 0.01);
 }
 

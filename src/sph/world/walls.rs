@@ -14,6 +14,19 @@ impl World {
         match self.params.wall_pressure {
             WallPressure::Mirror => {}
             WallPressure::Hydrostatic => self.wall_gravity.resize(n, g),
+            WallPressure::Pressure => {
+                // grad p / rho0 = -a_p (the last step's); g before the first step
+                let h = self.pressure_accel.expect("registered with Pressure");
+                let a = self.fluid.warm.vector(h);
+                if last_dt > 0.0 {
+                    self.wall_gravity
+                        .par_extend(a.par_iter().map(|&a| a * -1.0));
+                } else {
+                    self.wall_gravity.resize(n, g);
+                }
+                self.scratch_pacc.clear();
+                self.scratch_pacc.resize(n, Vec3::ZERO);
+            }
             WallPressure::Relative => {
                 let h = self.start_velocity.expect("registered with Relative");
                 let inv = if last_dt > 0.0 { 1.0 / last_dt } else { 0.0 };
