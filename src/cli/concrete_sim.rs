@@ -69,6 +69,10 @@ pub struct ConcreteArgs {
     /// hydrostatic or relative extrapolate it into the wall (`[solver] wall_pressure`).
     #[arg(long, value_parser = pick::<WallPressureKind>())]
     pub wall_pressure: Option<WallPressureKind>,
+    /// The rheology reads a kernel (Shepard) average of the pressure over the particle's
+    /// neighbours instead of its own (`[solver] rheology_pressure_smoothing`).
+    #[arg(long)]
+    pub rheology_pressure_smoothing: bool,
 }
 
 impl ConcreteArgs {
@@ -92,6 +96,7 @@ impl ConcreteArgs {
             max_dt_s: self.max_dt,
             density_tension: self.density_tension,
             wall_pressure: self.wall_pressure,
+            rheology_pressure_smoothing: self.rheology_pressure_smoothing,
         }
     }
 }

@@ -137,6 +137,11 @@ pub struct ConcreteCase {
     /// set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wall_pressure: Option<crate::scene::schema::WallPressureKind>,
+    /// The rheology reads a kernel average of the pressure
+    /// (`sph::setup::SolverParams::rheology_pressure_smoothing`); absent from the JSON (and so
+    /// from the case key) when not set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rheology_pressure_smoothing: Option<bool>,
 }
 
 /// What a case run gives back, on the output grid (every 0.1 s from the gate opening).
@@ -333,6 +338,7 @@ impl ConcreteCase {
             max_dt_s: None,
             density_tension: None,
             wall_pressure: None,
+            rheology_pressure_smoothing: None,
         }
     }
 
@@ -397,6 +403,9 @@ impl ConcreteCase {
         }
         if let Some(w) = self.wall_pressure {
             s.solver.wall_pressure = Some(w);
+        }
+        if let Some(b) = self.rheology_pressure_smoothing {
+            s.solver.rheology_pressure_smoothing = Some(b);
         }
         s.fluid.jitter = self.jitter;
         s.validate().map_err(CaseError::from)?;

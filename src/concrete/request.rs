@@ -49,6 +49,8 @@ pub struct CaseRequest {
     pub density_tension: bool,
     /// The wall's dummy-particle pressure (default: the solver's).
     pub wall_pressure: Option<crate::scene::schema::WallPressureKind>,
+    /// The rheology reads a kernel average of the pressure.
+    pub rheology_pressure_smoothing: bool,
 }
 
 /// A request that does not describe a case; the message says which option is at fault.
@@ -213,6 +215,9 @@ impl CaseRequest {
             case.density_tension = Some(true);
         }
         case.wall_pressure = self.wall_pressure;
+        if self.rheology_pressure_smoothing {
+            case.rheology_pressure_smoothing = Some(true);
+        }
         case.scene().map_err(|e| bad(format!("{test}: {e}")))?;
         Ok(case)
     }

@@ -267,6 +267,10 @@ pub struct SolverSpec {
     /// "relative" (see `sph::setup::WallPressure`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wall_pressure: Option<WallPressureKind>,
+    /// The rheology reads a kernel average of the pressure (default false; see
+    /// `sph::setup::SolverParams::rheology_pressure_smoothing`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rheology_pressure_smoothing: Option<bool>,
     /// DFSPH: tolerance of the average relative density error (default 5e-4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_tolerance: Option<Real>,

@@ -117,6 +117,9 @@ impl SceneSpec {
                 Some(WallPressureKind::Relative) => WallPressure::Relative,
                 Some(WallPressureKind::Pressure) => WallPressure::Pressure,
             },
+            rheology_pressure_smoothing: s
+                .rheology_pressure_smoothing
+                .unwrap_or(d.rheology_pressure_smoothing),
         })
     }
 

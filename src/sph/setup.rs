@@ -331,6 +331,13 @@ pub struct SolverParams {
     /// The pressure the wall's dummy particles carry in the pressure force (default
     /// [`WallPressure::Mirror`]: the fluid particle's own, stops 1-22).
     pub wall_pressure: WallPressure,
+    /// The rheology reads a kernel (Shepard) average of the pressure over the particle's fluid
+    /// neighbours, sum_j p_j W_ij / sum_j W_ij with itself, instead of its own (default false).
+    /// DFSPH's per-particle pressure is a Lagrange multiplier with particle-to-particle noise;
+    /// a pressure-dependent yield stress clamped at zero rectifies it, by an amount that need
+    /// not be the same at every dx. An average over a fixed number of neighbours (a kernel)
+    /// shrinks with dx like the flow's features. An assumption of calib's, not the paper's.
+    pub rheology_pressure_smoothing: bool,
 }
 
 /// The pressure of a wall's dummy particle b seen by fluid particle i.
@@ -387,6 +394,7 @@ impl Default for SolverParams {
             slip_drag_from_start_velocity: false,
             rheology_from_viscous_velocity: false,
             wall_pressure: WallPressure::Mirror,
+            rheology_pressure_smoothing: false,
         }
     }
 }

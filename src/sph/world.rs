@@ -124,6 +124,8 @@ pub struct World {
     wall_gravity: Vec<Vec3>,
     /// This step's extrapolated wall pressure acceleration per particle.
     scratch_wall_accel: Vec<Vec3>,
+    /// The pressure the rheology reads when smoothed (`rheology_pressure_smoothing`).
+    scratch_pressure: Vec<Real>,
     // state
     pub fluid: Fluid,
     time: Real,
@@ -251,6 +253,7 @@ impl World {
             scratch_pv: Vec::new(),
             wall_gravity: Vec::new(),
             scratch_wall_accel: Vec::new(),
+            scratch_pressure: Vec::new(),
             viscous_velocity,
             pressure_mean,
             pressure_lag,

@@ -137,10 +137,38 @@ impl World {
         }
         let rh = self.rheology.as_ref();
         let (time, rho0) = (self.time, self.rest_density);
+        let mut smoothed = std::mem::take(&mut self.scratch_pressure);
+        if self.params.rheology_pressure_smoothing {
+            let raw: &[Real] = match self.pressure_mean {
+                Some(h) => self.fluid.warm.scalar(h),
+                None => &self.fluid.p,
+            };
+            let k = &self.kernel;
+            let w0 = k.w(0.0);
+            smoothed.resize(raw.len(), 0.0);
+            PairList::gather2(
+                &mut smoothed,
+                &self.fluid_pairs,
+                &self.boundary_pairs,
+                |i, nf, _| {
+                    let (mut s, mut w) = (w0 * raw[i], w0);
+                    for q in 0..nf.len() {
+                        let wq = k.w(nf.x[q].norm());
+                        s += wq * raw[nf.j[q] as usize];
+                        w += wq;
+                    }
+                    s / w
+                },
+            );
+        }
         let f = &mut self.fluid;
-        let pressure: &[Real] = match self.pressure_mean {
-            Some(h) => f.warm.scalar(h),
-            None => &f.p,
+        let pressure: &[Real] = if self.params.rheology_pressure_smoothing {
+            &smoothed
+        } else {
+            match self.pressure_mean {
+                Some(h) => f.warm.scalar(h),
+                None => &f.p,
+            }
         };
         f.mu.par_iter_mut()
             .zip(f.shear_rate.par_iter_mut())
@@ -164,6 +192,7 @@ impl World {
                 *mu = rh.apparent_viscosity(&inp, st);
             });
         self.scratch_strain = d_tensor;
+        self.scratch_pressure = smoothed;
         if let Some(stabilisation) = deferred {
             self.deferred_correction(stabilisation);
         }
