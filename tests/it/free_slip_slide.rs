@@ -199,9 +199,16 @@ fn fall_ratio_of(scene: &str) -> Real {
 /// about 1.47 m/s against 1.96), the boundary particles' corrugation braking it at every step.
 #[test]
 fn free_slip_channel_column_falls_freely() {
+    assert_falls_freely("mirror");
+}
+
+/// The projected channel with `wall_pressure` at 5 and 1.25 ms: the mean speed g t within 1 %.
+fn assert_falls_freely(wall_pressure: &str) {
     for dt in [5e-3, 1.25e-3] {
-        let r = fall_ratio(dt, true);
-        eprintln!("free-slip channel, dt = {dt}: mean speed / (g t) = {r:.4}");
+        let r = fall_ratio_of(&channel_with(dt, true, wall_pressure));
+        eprintln!(
+            "free-slip channel, wall pressure {wall_pressure}, dt = {dt}: mean speed / (g t) = {r:.4}"
+        );
         assert!(
             (r - 1.0).abs() < 0.01,
             "mean speed {r} of g t with dt = {dt}"
@@ -223,16 +230,7 @@ fn free_slip_channel_column_falls_freely_without_the_wall_projection() {
 /// ("relative", g - a: 0.9916 / 0.9979); the first step extrapolates with g, nothing known yet.
 #[test]
 fn free_slip_channel_column_falls_freely_with_extrapolated_wall_pressure() {
-    for dt in [5e-3, 1.25e-3] {
-        let r = fall_ratio_of(&channel_with(dt, true, "pressure"));
-        eprintln!(
-            "free-slip channel, pressure-extrapolated walls, dt = {dt}: mean speed / (g t) = {r:.4}"
-        );
-        assert!(
-            (r - 1.0).abs() < 0.01,
-            "mean speed {r} of g t with dt = {dt}"
-        );
-    }
+    assert_falls_freely("pressure");
 }
 
 /// The record of why the extrapolation uses g - a: with g alone (Adami's wall at rest) the side
