@@ -73,6 +73,14 @@ pub struct ConcreteArgs {
     /// neighbours instead of its own (`[solver] rheology_pressure_smoothing`).
     #[arg(long)]
     pub rheology_pressure_smoothing: bool,
+    /// The most the time step may grow from one step to the next, a fraction (default: the
+    /// solver's, 0.05; 1e9 for no limit, the rule before stop 24; `[solver] max_dt_growth`).
+    #[arg(long)]
+    pub max_dt_growth: Option<f64>,
+    /// The last one or two steps before each output share what is left (the rule before stop
+    /// 24) instead of equal steps over the interval (`[solver] even_output_steps = false`).
+    #[arg(long)]
+    pub uneven_output_steps: bool,
 }
 
 impl ConcreteArgs {
@@ -97,6 +105,8 @@ impl ConcreteArgs {
             density_tension: self.density_tension,
             wall_pressure: self.wall_pressure,
             rheology_pressure_smoothing: self.rheology_pressure_smoothing,
+            max_dt_growth: self.max_dt_growth,
+            uneven_output_steps: self.uneven_output_steps,
         }
     }
 }

@@ -142,6 +142,14 @@ pub struct ConcreteCase {
     /// from the case key) when not set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rheology_pressure_smoothing: Option<bool>,
+    /// The most the time step may grow per step (`sph::setup::SolverParams::max_dt_growth`,
+    /// default 0.05); absent from the JSON (and so from the case key) when not set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_dt_growth: Option<Real>,
+    /// Equal steps to each output time (`sph::setup::SolverParams::even_output_steps`,
+    /// default true); absent from the JSON (and so from the case key) when not set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub even_output_steps: Option<bool>,
 }
 
 /// What a case run gives back, on the output grid (every 0.1 s from the gate opening).
@@ -339,6 +347,8 @@ impl ConcreteCase {
             density_tension: None,
             wall_pressure: None,
             rheology_pressure_smoothing: None,
+            max_dt_growth: None,
+            even_output_steps: None,
         }
     }
 
@@ -406,6 +416,12 @@ impl ConcreteCase {
         }
         if let Some(b) = self.rheology_pressure_smoothing {
             s.solver.rheology_pressure_smoothing = Some(b);
+        }
+        if let Some(g) = self.max_dt_growth {
+            s.solver.max_dt_growth = Some(g);
+        }
+        if let Some(b) = self.even_output_steps {
+            s.solver.even_output_steps = Some(b);
         }
         s.fluid.jitter = self.jitter;
         s.validate().map_err(CaseError::from)?;

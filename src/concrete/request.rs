@@ -51,6 +51,11 @@ pub struct CaseRequest {
     pub wall_pressure: Option<crate::scene::schema::WallPressureKind>,
     /// The rheology reads a kernel average of the pressure.
     pub rheology_pressure_smoothing: bool,
+    /// The most the time step may grow per step (default: the solver's, 0.05).
+    pub max_dt_growth: Option<Real>,
+    /// The last one or two steps before an output share the rest (stops 1-23) instead of
+    /// equal steps over the interval.
+    pub uneven_output_steps: bool,
 }
 
 /// A request that does not describe a case; the message says which option is at fault.
@@ -217,6 +222,17 @@ impl CaseRequest {
         case.wall_pressure = self.wall_pressure;
         if self.rheology_pressure_smoothing {
             case.rheology_pressure_smoothing = Some(true);
+        }
+        if let Some(g) = self.max_dt_growth {
+            if !(g > 0.0) {
+                return Err(bad(format!(
+                    "--max-dt-growth = {g}: expected a fraction > 0 (1e9 for no limit)"
+                )));
+            }
+        }
+        case.max_dt_growth = self.max_dt_growth;
+        if self.uneven_output_steps {
+            case.even_output_steps = Some(false);
         }
         case.scene().map_err(|e| bad(format!("{test}: {e}")))?;
         Ok(case)

@@ -30,10 +30,29 @@ pub struct VFunnelSpec {
     pub settle_viscosity_pa_s: Real,
     /// Simulated time after the opening, s (the run stops earlier once empty or at rest).
     pub end_time_s: Real,
+    /// How far below the outlet's bottom a falling particle is removed and weighed, m (>= 0;
+    /// default [`DEFAULT_REMOVAL_DEPTH_M`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub removal_depth_m: Option<Real>,
 }
+
+/// The default of [`VFunnelSpec::removal_depth_m`]: 60 mm below the outlet, the same at every
+/// dx. An assumption of calib's (the spec: a particle that leaves through the outlet is
+/// removed). Until stop 23 the plane lay at twice the door's thickness, 6 dx: the jet hanging
+/// from the outlet was 120 mm long at 20 mm and 60 mm at 10 mm. The jet pulls on the outflow
+/// through the VGM's viscous stress, and its particles, falling at up to 1.7 m/s, set the
+/// CFL step. Series 2, restraint on, 20 / 15 / 10 mm (`calib converge vfunnel --mix series2
+/// --restraint on --geometry G`, G with `removal_depth_m`; stop 24's time-step rules): 6 dx
+/// 11.51 / 12.09 / 11.88 s (spread 2.4 %), 60 mm 11.93 / 12.08 / 11.88 s (0.8 %), at the
+/// outlet's bottom (0) 12.30 / 12.59 / 11.40 s (5.0 %). 60 mm is the old plane at the
+/// paper's 10 mm, so runs at 10 mm are unchanged by it.
+pub const DEFAULT_REMOVAL_DEPTH_M: Real = 0.06;
 
 impl VFunnelSpec {
     pub fn validate(&self) -> Result<(), GeometryError> {
+        if let Some(d) = self.removal_depth_m {
+            non_negative("removal_depth_m", d)?;
+        }
         positive("top_width_m", self.top_width_m)?;
         positive("outlet_width_m", self.outlet_width_m)?;
         positive("depth_m", self.depth_m)?;
@@ -116,7 +135,8 @@ impl VFunnelSpec {
             ),
         ];
         s.fill([e, 0.0, 0.0], [c, d, self.fill_height_m]);
-        s.outlet([0.0, 0.0, -2.0 * t], [0.0, 0.0, -1.0]);
+        let depth = self.removal_depth_m.unwrap_or(DEFAULT_REMOVAL_DEPTH_M);
+        s.outlet([0.0, 0.0, -depth], [0.0, 0.0, -1.0]);
         s
     }
 

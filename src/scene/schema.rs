@@ -271,6 +271,15 @@ pub struct SolverSpec {
     /// `sph::setup::SolverParams::rheology_pressure_smoothing`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rheology_pressure_smoothing: Option<bool>,
+    /// The most the time step may grow per step, a fraction > 0 (default 0.05; a large value
+    /// such as 1e9 for no limit, the rule of stops 1-23; see
+    /// `sph::setup::SolverParams::max_dt_growth`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_dt_growth: Option<Real>,
+    /// Equal steps to each output time (default true; false: the last one or two steps share
+    /// the rest, stops 1-23; see `sph::setup::SolverParams::even_output_steps`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub even_output_steps: Option<bool>,
     /// DFSPH: tolerance of the average relative density error (default 5e-4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_tolerance: Option<Real>,

@@ -120,6 +120,8 @@ impl SceneSpec {
             rheology_pressure_smoothing: s
                 .rheology_pressure_smoothing
                 .unwrap_or(d.rheology_pressure_smoothing),
+            max_dt_growth: s.max_dt_growth.unwrap_or(d.max_dt_growth),
+            even_output_steps: s.even_output_steps.unwrap_or(d.even_output_steps),
         })
     }
 
@@ -132,6 +134,8 @@ impl SceneSpec {
         let mut s = self.solver.clone();
         s.cfl = Some(p.cfl);
         s.max_dt_s = Some(p.max_dt_s);
+        s.max_dt_growth = Some(p.max_dt_growth);
+        s.even_output_steps = Some(p.even_output_steps);
         s.min_dt_s = Some(p.min_dt_s);
         s.max_density_error = Some(p.max_density_error);
         s.wall_projection = Some(p.wall_projection);

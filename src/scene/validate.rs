@@ -226,6 +226,16 @@ impl SceneSpec {
         let s = &self.solver;
         c.opt_positive("solver.cfl", s.cfl)?;
         c.opt_positive("solver.max_dt_s", s.max_dt_s)?;
+        if let Some(g) = s.max_dt_growth {
+            // infinity allowed: no limit
+            if !(g > 0.0) {
+                return Err(c.r.value(
+                    "solver.max_dt_growth",
+                    g,
+                    "a fraction > 0 (1e9 or inf: no limit)",
+                ));
+            }
+        }
         c.opt_positive("solver.min_dt_s", s.min_dt_s)?;
         let defaults = crate::sph::SolverParams::default();
         let (min_dt, max_dt) = (

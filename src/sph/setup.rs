@@ -266,6 +266,9 @@ impl Default for ViscosityParams {
     }
 }
 
+/// The default of [`SolverParams::max_dt_growth`].
+pub const DEFAULT_MAX_DT_GROWTH: Real = 0.05;
+
 #[derive(Clone, Debug)]
 pub struct SolverParams {
     pub integrator: Integrator,
@@ -338,6 +341,25 @@ pub struct SolverParams {
     /// not be the same at every dx. An average over a fixed number of neighbours (a kernel)
     /// shrinks with dx like the flow's features. An assumption of calib's, not the paper's.
     pub rheology_pressure_smoothing: bool,
+    /// The most the time step may grow from one step to the next, as a fraction (default
+    /// 0.05: dt <= 1.05 last_dt); it may always shrink at once. A large value (1e9, or
+    /// infinity) for no limit, the rule of stops 1-23.
+    /// Why (stop 24): DFSPH's density solve removes, within the step, the density error the
+    /// last step left (the compression the viscosity solve made after the pressure), so the
+    /// pressure it returns holds a part that scales as (last_dt / dt)^2 at a change of dt. In
+    /// the V-funnel that part is about half the pressure: a step cut from 5 to 2.7 ms doubles
+    /// the mean pressure for that step and throws the fluid's top up at 3 cm/s, and a step that
+    /// grows back from 3.3 to 5 ms halves it. A pressure-dependent yield stress (VGM) reads
+    /// that pressure, so a growing step is also a weak and fast one. At 10 mm 36 % of the
+    /// steps are below the cap (the CFL limit), at 20 mm 6 %: the finer run flowed faster for
+    /// it. An assumption of calib's, not the paper's.
+    pub max_dt_growth: Real,
+    /// Land on output (and gate) times with equal steps over the whole interval to them,
+    /// dt = remaining / ceil(remaining / dt_cfl) (default true), instead of the last one or
+    /// two steps sharing what is left (false, stops 1-23), which cut a 5 ms step to 2.7 ms
+    /// before most outputs once the CFL limit had put the clock off the 5 ms grid: then the
+    /// answer depended on how often the run wrote output (see `max_dt_growth` for why).
+    pub even_output_steps: bool,
 }
 
 /// The pressure of a wall's dummy particle b seen by fluid particle i.
@@ -395,6 +417,8 @@ impl Default for SolverParams {
             rheology_from_viscous_velocity: false,
             wall_pressure: WallPressure::Mirror,
             rheology_pressure_smoothing: false,
+            max_dt_growth: DEFAULT_MAX_DT_GROWTH,
+            even_output_steps: true,
         }
     }
 }

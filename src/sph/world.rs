@@ -184,6 +184,39 @@ macro_rules! stage {
     };
 }
 
+/// The step `dt` the CFL rule and the cap allow, limited to `1 + growth` times the last step
+/// `last_dt` (none before the first): it grows slowly and shrinks at once
+/// (`SolverParams::max_dt_growth`). The limit is on the step taken, landing included: a
+/// step cut to land on an output time grows back at the same rate (stop 24: limited on the
+/// step before landing instead, the series 2 V-funnel at 10 mm emptied at 10.92 s instead of
+/// 11.88 s, the 20 and 15 mm runs unchanged within 0.1 %).
+fn grown(dt: Real, last_dt: Real, growth: Real) -> Real {
+    if last_dt > 0.0 {
+        dt.min(last_dt * (1.0 + growth))
+    } else {
+        dt
+    }
+}
+
+/// The step that lands on a target `remaining` s away, from the allowed step `dt`. `even`
+/// (`SolverParams::even_output_steps`): equal steps over all that is left, ceil(remaining /
+/// dt) of them. Otherwise (stops 1-23) the last one or two steps share it.
+fn landed(dt: Real, remaining: Real, even: bool) -> Real {
+    if remaining <= 0.0 {
+        return dt;
+    }
+    if even {
+        let n = (remaining / dt * (1.0 - 1e-9)).ceil().max(1.0);
+        remaining / n
+    } else if remaining <= dt * (1.0 + 1e-9) {
+        remaining
+    } else if remaining < 2.0 * dt {
+        0.5 * remaining
+    } else {
+        dt
+    }
+}
+
 impl World {
     pub fn new(setup: WorldSetup) -> Result<World, SphError> {
         check_setup(&setup)?;
@@ -621,7 +654,8 @@ impl World {
     }
 
     /// CFL time step, dt = cfl dx / v_max, within [min_dt, max_dt], and the pressure method's
-    /// own limit (WCSPH's acoustic one); `last_dt` is the last step's (0 before the first).
+    /// own limit (WCSPH's acoustic one), at most `1 + max_dt_growth` times the last step, then
+    /// landing on `target` or a gate time; `last_dt` is the last step's (0 before the first).
     fn time_step(&self, target: Real, last_dt: Real) -> Result<Real, SphError> {
         let (vmax, _) = self.max_speed();
         let g = self.gravity.norm();
@@ -639,23 +673,22 @@ impl World {
             let (v, i) = self.max_speed();
             return Err(self.diverged(i, "speed (time step below min_dt_s)", v));
         }
+        dt = grown(dt, last_dt, self.params.max_dt_growth);
         // land on gate times
+        let mut target = target;
         for (k, s) in self.solids.iter().enumerate() {
             if let Some(t) = s.remove_at_s {
                 if self.solid_present[k] && t > self.time {
-                    dt = dt.min(t - self.time);
+                    if self.params.even_output_steps {
+                        target = target.min(t);
+                    } else {
+                        dt = dt.min(t - self.time);
+                    }
                 }
             }
         }
         let remaining = target - self.time;
-        if remaining > 0.0 {
-            if remaining <= dt * (1.0 + 1e-9) {
-                dt = remaining;
-            } else if remaining < 2.0 * dt {
-                dt = 0.5 * remaining;
-            }
-        }
-        Ok(dt)
+        Ok(landed(dt, remaining, self.params.even_output_steps))
     }
 
     fn max_speed(&self) -> (Real, usize) {
@@ -823,4 +856,36 @@ fn initial_velocities_and_mass(setup: &WorldSetup) -> Result<(Vec<Vec3>, Real), 
         None => setup.rest_density * setup.spacing.powi(3),
     };
     Ok((v0, mass))
+}
+
+#[cfg(test)]
+mod step_tests {
+    use super::{grown, landed, Real};
+
+    #[test]
+    fn the_step_grows_by_at_most_the_growth_and_shrinks_at_once() {
+        assert!((grown(5e-3, 1e-3, 0.05) - 1.05e-3).abs() < 1e-18);
+        assert_eq!(
+            grown(5e-3, 0.0, 0.05),
+            5e-3,
+            "no limit before the first step"
+        );
+        assert_eq!(grown(2e-3, 4e-3, 0.05), 2e-3, "a shrink is not held back");
+        assert_eq!(grown(5e-3, 1e-3, 1e9), 5e-3, "1e9: no limit");
+    }
+
+    #[test]
+    fn even_landing_spreads_the_rest_over_equal_steps() {
+        // 0.1 s with a step of 4.9 ms allowed: 21 steps of 4.762 ms, where the old rule took
+        // 19 of 4.9 ms and two of 3.45 ms
+        let dt = landed(4.9e-3, 0.1, true);
+        assert!((dt - 0.1 / 21.0).abs() < 1e-15, "{dt}");
+        assert_eq!(landed(4.9e-3, 6.9e-3, false), 3.45e-3);
+        // on the grid: the allowed step
+        let n: Real = 0.1 / landed(5e-3, 0.1, true);
+        assert!((n - 20.0).abs() < 1e-9, "{n}");
+        // the old rule away from a target: the allowed step
+        assert_eq!(landed(5e-3, 0.1, false), 5e-3);
+        assert_eq!(landed(5e-3, 4e-3, false), 4e-3);
+    }
 }
