@@ -396,33 +396,19 @@ impl ConcreteCase {
             self.mix.name,
             if self.restraint { "on" } else { "off" }
         );
-        if let Some(t) = self.viscosity_tolerance {
-            s.solver.viscosity_tolerance = Some(t);
-        }
-        if let Some(op) = self.viscosity_operator {
-            s.solver.viscosity_operator = Some(op);
-        }
-        if let Some(p) = self.viscosity_preconditioner {
-            s.solver.viscosity_preconditioner = Some(p);
-        }
-        if let Some(dt) = self.max_dt_s {
-            s.solver.max_dt_s = Some(dt);
-        }
-        if let Some(t) = self.density_tension {
-            s.solver.density_tension = Some(t);
-        }
-        if let Some(w) = self.wall_pressure {
-            s.solver.wall_pressure = Some(w);
-        }
-        if let Some(b) = self.rheology_pressure_smoothing {
-            s.solver.rheology_pressure_smoothing = Some(b);
-        }
-        if let Some(g) = self.max_dt_growth {
-            s.solver.max_dt_growth = Some(g);
-        }
-        if let Some(b) = self.even_output_steps {
-            s.solver.even_output_steps = Some(b);
-        }
+        s.solver.viscosity_tolerance = self.viscosity_tolerance.or(s.solver.viscosity_tolerance);
+        s.solver.viscosity_operator = self.viscosity_operator.or(s.solver.viscosity_operator);
+        s.solver.viscosity_preconditioner = self
+            .viscosity_preconditioner
+            .or(s.solver.viscosity_preconditioner);
+        s.solver.max_dt_s = self.max_dt_s.or(s.solver.max_dt_s);
+        s.solver.density_tension = self.density_tension.or(s.solver.density_tension);
+        s.solver.wall_pressure = self.wall_pressure.or(s.solver.wall_pressure);
+        s.solver.rheology_pressure_smoothing = self
+            .rheology_pressure_smoothing
+            .or(s.solver.rheology_pressure_smoothing);
+        s.solver.max_dt_growth = self.max_dt_growth.or(s.solver.max_dt_growth);
+        s.solver.even_output_steps = self.even_output_steps.or(s.solver.even_output_steps);
         s.fluid.jitter = self.jitter;
         s.validate().map_err(CaseError::from)?;
         Ok(s)
