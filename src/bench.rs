@@ -63,6 +63,7 @@ fn concrete_scene(k: u8, o: Overrides) -> Result<SceneSpec, ConcreteError> {
         case.h_over_dx = h;
     }
     case.viscosity_preconditioner = o.viscosity_preconditioner;
+    case.density_clamp = o.density_clamp;
     case.scene()
 }
 
@@ -83,6 +84,9 @@ pub struct Overrides {
     pub end_time_s: Option<Real>,
     pub dx_m: Option<Real>,
     pub viscosity_preconditioner: Option<crate::scene::schema::ViscosityPreconditionerKind>,
+    /// `[solver] density_clamp` (default: the solver's, true), to time the rule of stops 20-24
+    /// in the same run.
+    pub density_clamp: Option<bool>,
 }
 
 /// The dam break with viscosity `mu` (Pa s) and the overrides; one output at the end.
@@ -101,6 +105,7 @@ pub fn scene(mu: Real, o: Overrides) -> Result<SceneSpec, SceneError> {
     }
     spec.output_interval_s = spec.end_time_s - spec.start_time_s;
     spec.solver.viscosity_preconditioner = o.viscosity_preconditioner;
+    spec.solver.density_clamp = o.density_clamp;
     Ok(spec)
 }
 

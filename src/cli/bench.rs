@@ -28,6 +28,10 @@ pub struct BenchArgs {
     /// Preconditioner of the viscosity solve (default: the solver's, block-jacobi).
     #[arg(long, value_parser = super::pick::<ViscosityPreconditionerKind>())]
     pub viscosity_preconditioner: Option<ViscosityPreconditionerKind>,
+    /// DFSPH's density solve without its kappa >= 0 clamp (the rule of stops 20-24;
+    /// `[solver] density_clamp = false`), to time it against the default.
+    #[arg(long)]
+    pub no_density_clamp: bool,
     /// Print one JSON object per scene as well.
     #[arg(long)]
     pub json: bool,
@@ -41,6 +45,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<ExitCode> {
         end_time_s: a.end_time,
         dx_m: a.dx,
         viscosity_preconditioner: a.viscosity_preconditioner,
+        density_clamp: a.no_density_clamp.then_some(false),
     };
     for &k in &a.scenes {
         let (mu, spec) = bench::scene_of(k, overrides).ok_or_else(|| {

@@ -65,6 +65,11 @@ pub struct ConcreteArgs {
     /// refinement").
     #[arg(long)]
     pub density_tension: bool,
+    /// DFSPH's density solve without its kappa >= 0 clamp: the active set of stops 20-24,
+    /// which starts from the compressed particles only and only grows (`[solver]
+    /// density_clamp = false`).
+    #[arg(long)]
+    pub no_density_clamp: bool,
     /// The pressure of the walls' dummy particles (default: the solver's, mirror):
     /// hydrostatic or relative extrapolate it into the wall (`[solver] wall_pressure`).
     #[arg(long, value_parser = pick::<WallPressureKind>())]
@@ -103,6 +108,7 @@ impl ConcreteArgs {
             viscosity_preconditioner: self.viscosity_preconditioner,
             max_dt_s: self.max_dt,
             density_tension: self.density_tension,
+            no_density_clamp: self.no_density_clamp,
             wall_pressure: self.wall_pressure,
             rheology_pressure_smoothing: self.rheology_pressure_smoothing,
             max_dt_growth: self.max_dt_growth,

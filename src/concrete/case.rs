@@ -132,6 +132,11 @@ pub struct ConcreteCase {
     /// so from the case key) when not set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_tension: Option<bool>,
+    /// Whether DFSPH's density solve keeps kappa >= 0 (default: the solver's, true;
+    /// `sph::setup::DfsphParams::density_clamp`); absent from the JSON (and so from the case
+    /// key) when not set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density_clamp: Option<bool>,
     /// The wall's dummy-particle pressure (default: the solver's, mirror;
     /// `sph::setup::WallPressure`); absent from the JSON (and so from the case key) when not
     /// set.
@@ -345,6 +350,7 @@ impl ConcreteCase {
             jitter: None,
             max_dt_s: None,
             density_tension: None,
+            density_clamp: None,
             wall_pressure: None,
             rheology_pressure_smoothing: None,
             max_dt_growth: None,
@@ -403,6 +409,7 @@ impl ConcreteCase {
             .or(s.solver.viscosity_preconditioner);
         s.solver.max_dt_s = self.max_dt_s.or(s.solver.max_dt_s);
         s.solver.density_tension = self.density_tension.or(s.solver.density_tension);
+        s.solver.density_clamp = self.density_clamp.or(s.solver.density_clamp);
         s.solver.wall_pressure = self.wall_pressure.or(s.solver.wall_pressure);
         s.solver.rheology_pressure_smoothing = self
             .rheology_pressure_smoothing

@@ -47,6 +47,9 @@ pub struct CaseRequest {
     /// DFSPH's density solve with tension (interior particles may pull: the rule of stops
     /// 1-19, not converged in the time step in the V-funnel).
     pub density_tension: bool,
+    /// DFSPH's density solve without its kappa >= 0 clamp (the growing active set of stops
+    /// 20-24).
+    pub no_density_clamp: bool,
     /// The wall's dummy-particle pressure (default: the solver's).
     pub wall_pressure: Option<crate::scene::schema::WallPressureKind>,
     /// The rheology reads a kernel average of the pressure.
@@ -218,6 +221,9 @@ impl CaseRequest {
         case.max_dt_s = self.max_dt_s;
         if self.density_tension {
             case.density_tension = Some(true);
+        }
+        if self.no_density_clamp {
+            case.density_clamp = Some(false);
         }
         case.wall_pressure = self.wall_pressure;
         if self.rheology_pressure_smoothing {

@@ -294,6 +294,11 @@ pub struct SolverSpec {
     /// the rule of stops 1-19).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_tension: Option<bool>,
+    /// DFSPH, without density tension: whether the density solve keeps kappa >= 0 (default
+    /// true since stop 25, SPlisHSPlasH's clamp; false: the growing active set of stops
+    /// 20-24; see `sph::setup::DfsphParams::density_clamp`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density_clamp: Option<bool>,
     /// DFSPH: whether the divergence-free solve also corrects expansion, so that the bulk may
     /// carry tension (default true; false: only compressing particles, SPlisHSPlasH's rule).
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -33,6 +33,7 @@ impl SceneSpec {
                 divergence_tolerance: s.divergence_tolerance.unwrap_or(dfsph.divergence_tolerance),
                 divergence_solver: s.divergence_solver.unwrap_or(dfsph.divergence_solver),
                 density_tension: s.density_tension.unwrap_or(dfsph.density_tension),
+                density_clamp: s.density_clamp.unwrap_or(dfsph.density_clamp),
                 divergence_tension: s.divergence_tension.unwrap_or(dfsph.divergence_tension),
                 divergence_tension_until_s: s
                     .divergence_tension_until_s
@@ -156,6 +157,7 @@ impl SceneSpec {
                 s.divergence_tolerance = Some(d.divergence_tolerance);
                 s.divergence_solver = Some(d.divergence_solver);
                 s.density_tension = Some(d.density_tension);
+                s.density_clamp = Some(d.density_clamp);
                 s.divergence_tension = Some(d.divergence_tension);
                 s.divergence_tension_until_s = d.divergence_tension_until_s;
                 s.wall_normal_projection = Some(d.wall_normal_projection);

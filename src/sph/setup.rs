@@ -116,6 +116,20 @@ pub struct DfsphParams {
     /// (4.91 / 4.69 / 4.26 kg with 5 / 2.5 / 1.25 ms); the outflow time still is not (stop 20:
     /// series 1 at 20 mm empties at 6.29 s with 5 ms, 7.06 s with 2.5 ms; README).
     pub density_tension: bool,
+    /// With `density_tension` false: whether the density solve keeps kappa >= 0, as
+    /// SPlisHSPlasH's DFSPH does (its relaxed Jacobi iteration takes max(kappa, 0) at every
+    /// update, warm-started from the last step everywhere). Here the CG solves on an active
+    /// set that starts from the compressed particles and those with kappa > 0 at the end of
+    /// the last step; after each round a particle compressed beyond the tolerance joins it and
+    /// one whose kappa turned negative (it would pull) leaves it with kappa = 0, and the last
+    /// round's kappa is clamped before its correction is applied. Default true (stop 25).
+    /// false is the rule of stops 20-24: the set starts from the compressed particles only and
+    /// only grows, and about 300 of its particles end each step with kappa < 0 (series 2
+    /// V-funnel, 10 mm, first 0.5 s after the gate), the set misses most of the last step's
+    /// pressure, and every solve spends its three rounds (37 CG iterations a step against 4.4
+    /// with the clamp, same run). An assumption of calib's (the active-set form of the peer's
+    /// clamp; see `pressure::dfsph`).
+    pub density_clamp: bool,
     /// Whether the divergence-free solve also corrects expansion (interior particles whose
     /// density would fall), so that the bulk may carry tension. Default true (calib's rule).
     /// false: only compressing particles enter it, as SPlisHSPlasH's DFSPH takes
@@ -154,6 +168,7 @@ impl Default for DfsphParams {
             divergence_tolerance: 1e-3,
             divergence_solver: true,
             density_tension: false,
+            density_clamp: true,
             divergence_tension: true,
             divergence_tension_until_s: None,
             wall_normal_projection: false,

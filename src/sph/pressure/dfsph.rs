@@ -246,10 +246,20 @@ impl Dfsph {
         }) / n.max(1) as Real
     }
 
-    /// The initial active set: a compressed particle, or (with `density_tension`, the
-    /// default) any interior one, so the bulk may also carry tension; never a free-surface
-    /// particle that is not compressed.
-    fn initial_active(&mut self, kind: Kind, density: &[Real], time: Real) {
+    /// Whether the density solve keeps kappa >= 0 (`DfsphParams::density_clamp`; only
+    /// without `density_tension`).
+    fn clamps(&self, kind: Kind) -> bool {
+        kind == Kind::Density && self.params.density_clamp && !self.params.density_tension
+    }
+
+    /// The initial active set: a compressed particle, or (with `density_tension`) any
+    /// interior one, so the bulk may also carry tension, or (with `density_clamp`, the
+    /// default) one that ended the last step with kappa > 0 (`warm`, the warm start): the
+    /// pressure field moves little in a step, so most of the set is known before the solve,
+    /// as SPlisHSPlasH's warm start everywhere knows it. Never a free-surface particle that is
+    /// neither compressed nor pressed last step.
+    fn initial_active(&mut self, kind: Kind, density: &[Real], time: Real, warm: &[Real]) {
+        let clamp = self.clamps(kind);
         let (res, f) = (&self.res, &self.factor);
         let tension = self.params.density_tension;
         let dtension = self.params.divergence_tension
@@ -260,7 +270,11 @@ impl Dfsph {
         self.active.par_iter_mut().enumerate().for_each(|(i, a)| {
             *a = f[i] > 0.0
                 && match kind {
-                    Kind::Density => res[i] > 0.0 || (tension && density[i] >= SURFACE_DENSITY),
+                    Kind::Density => {
+                        res[i] > 0.0
+                            || (tension && density[i] >= SURFACE_DENSITY)
+                            || (clamp && warm[i] > 0.0)
+                    }
                     // without `divergence_tension` only a compressing particle (SPlisHSPlasH)
                     Kind::Divergence => density[i] >= SURFACE_DENSITY && (dtension || res[i] > 0.0),
                 }
@@ -285,6 +299,45 @@ impl Dfsph {
                 join as usize
             })
             .sum::<usize>()
+    }
+
+    /// With the clamp: active particles whose kappa turned negative (they would pull) leave
+    /// the set with kappa = 0; returns how many left.
+    fn drop_pulling(&mut self, kappa: &mut [Real]) -> usize {
+        self.active
+            .par_iter_mut()
+            .zip(kappa.par_iter_mut())
+            .map(|(a, k)| {
+                let leave = *a && *k < 0.0;
+                if leave {
+                    *a = false;
+                    *k = 0.0;
+                }
+                leave as usize
+            })
+            .sum::<usize>()
+    }
+
+    /// vc = v - dt B^T kappa (into `self.u`), then its residual and error; returns the error.
+    #[allow(clippy::too_many_arguments)]
+    fn corrected(
+        &mut self,
+        kind: Kind,
+        hood: &Hood<'_>,
+        v: &[Vec3],
+        density: &[Real],
+        kappa: &[Real],
+        dt: Real,
+        volume: Real,
+    ) -> Real {
+        Self::grad(hood, &self.wall_grad, kappa, volume, &mut self.dv);
+        let mut vc: Vec<Vec3> = std::mem::take(&mut self.u);
+        vc.par_iter_mut()
+            .zip(v.par_iter().zip(self.dv.par_iter()))
+            .for_each(|(o, (&vi, &d))| *o = vi - d * dt);
+        self.residual(kind, hood, &vc, density, dt, volume);
+        self.u = vc;
+        self.error(kind, density)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -314,7 +367,7 @@ impl Dfsph {
         let dt2 = dt * dt;
         // Residual of the uncorrected velocity and the initial active set.
         self.residual(kind, hood, v, density, dt, volume);
-        self.initial_active(kind, density, time);
+        self.initial_active(kind, density, time, kappa);
         // Warm start: last step's kappa on the active set (density solver). The divergence
         // solver starts from zero: its warm-started kappa_v drifts along the near-null modes
         // of B B^T (a uniform offset does nothing in the bulk), and that drift then shows as a
@@ -359,20 +412,21 @@ impl Dfsph {
                 &mut iterations,
             );
             // Apply the correction and re-evaluate everywhere.
-            Self::grad(hood, &self.wall_grad, kappa, volume, &mut self.dv);
-            let mut vc: Vec<Vec3> = Vec::new();
-            std::mem::swap(&mut vc, &mut self.u);
-            vc.par_iter_mut()
-                .zip(v.par_iter().zip(self.dv.par_iter()))
-                .for_each(|(o, (&vi, &d))| *o = vi - d * dt);
-            self.residual(kind, hood, &vc, density, dt, volume);
-            err = self.error(kind, density);
-            let grew = self.grow_active(kind, density, tol);
-            std::mem::swap(&mut vc, &mut self.u);
+            err = self.corrected(kind, hood, v, density, kappa, dt, volume);
+            let mut changed = self.grow_active(kind, density, tol);
+            let last = iterations >= params.max_iterations || round + 1 == ACTIVE_ROUNDS;
+            if self.clamps(kind) {
+                let left = self.drop_pulling(kappa);
+                changed += left;
+                if left > 0 && last {
+                    // the last round's correction with the clamped kappa
+                    err = self.corrected(kind, hood, v, density, kappa, dt, volume);
+                }
+            }
             // The last round applies its correction even when the set grew again: before, a
             // solve whose set grew in every round left `v` uncorrected for the step (measured:
             // 3 of 3,269 solves in the series 2 V-funnel at 20 mm).
-            if grew == 0 || iterations >= params.max_iterations || round + 1 == ACTIVE_ROUNDS {
+            if changed == 0 || last {
                 v.copy_from_slice(&self.u);
                 break;
             }

@@ -89,3 +89,110 @@ fn gradient_is_adjoint_of_divergence() {
         );
     }
 }
+
+/// The clamp (`DfsphParams::density_clamp`, the default): the density solve ends with
+/// kappa >= 0 everywhere (no particle pulls), from a warm start that holds negative values
+/// and a velocity field that compresses a block on average but expands it here and there;
+/// without the clamp (stops 20-24) the same solve leaves particles pulling. Both cut the
+/// compression they were given.
+#[test]
+fn the_clamped_density_solve_never_pulls() {
+    let dx = 0.01;
+    let kern = CubicSpline::new(1.3 * dx);
+    let mut s = 11u64;
+    let nside = 10;
+    let mut x = Vec::new();
+    for i in 0..nside {
+        for j in 0..nside {
+            for l in 0..nside {
+                x.push(Vec3::new(
+                    (i as Real + 0.5) * dx,
+                    (j as Real + 0.5) * dx,
+                    (l as Real + 0.5) * dx,
+                ));
+            }
+        }
+    }
+    let side = nside as Real * dx;
+    let grid = Grid::new(
+        Vec3::ZERO,
+        Vec3::new(side, side, side),
+        kern.support_radius(),
+        [false; 3],
+    )
+    .unwrap();
+    let mut cells = CellIndex::default();
+    let (mut keys, mut perm) = (vec![], vec![]);
+    cells.sort(&grid, &x, &mut keys, &mut perm);
+    let xs: Vec<Vec3> = perm.iter().map(|&p| x[p as usize]).collect();
+    let n = xs.len();
+    let mut fl = PairList::default();
+    let mut sum = vec![0.0; n];
+    fl.build(
+        &grid,
+        &kern,
+        &xs,
+        &xs,
+        &cells,
+        true,
+        &vec![1.0; n],
+        &mut sum,
+    );
+    let mut bl = PairList::default();
+    let mut d2 = vec![0.0; n];
+    let empty = CellIndex {
+        cell_start: vec![0; grid.num_cells() + 1],
+    };
+    bl.build(&grid, &kern, &xs, &[], &empty, false, &[], &mut d2);
+    let hood = Hood {
+        fluid: &fl,
+        boundary: &bl,
+        boundary_volume: &[],
+        boundary_normal: &[],
+    };
+    let centre = Vec3::new(side / 2.0, side / 2.0, side / 2.0);
+    // a compression of 0.5 % a step at dt = 5 ms, with noise of the same size
+    let (dt, rate) = (5e-3, 1.0);
+    let v0: Vec<Vec3> = xs
+        .iter()
+        .map(|&p| {
+            let noise = Vec3::new(lcg(&mut s), lcg(&mut s), lcg(&mut s)) * (2.0 * rate * dx);
+            (centre - p) * (rate / 3.0) + noise
+        })
+        .collect();
+    let warm0: Vec<Real> = (0..n).map(|_| 0.02 * lcg(&mut s)).collect();
+    let density = vec![1.0; n];
+    let volume = dx * dx * dx;
+    let solve = |clamp: bool| {
+        let params = DfsphParams {
+            density_clamp: clamp,
+            ..DfsphParams::default()
+        };
+        let mut m = Dfsph::new(params.clone(), &mut Fluid::default());
+        m.compute_factors(&hood, volume);
+        m.residual(Kind::Density, &hood, &v0, &density, dt, volume);
+        let before = m.res.iter().map(|r| r.max(0.0)).sum::<Real>() / n as Real;
+        let (mut v, mut kappa) = (v0.clone(), warm0.clone());
+        let st = m.solve(
+            Kind::Density,
+            &hood,
+            &params,
+            &mut v,
+            &density,
+            &mut kappa,
+            dt,
+            volume,
+            0.0,
+        );
+        (kappa, before, st.error)
+    };
+    let (k_on, before, err_on) = solve(true);
+    let (k_off, _, err_off) = solve(false);
+    let pulling = |k: &[Real]| k.iter().filter(|&&k| k < 0.0).count();
+    assert!(before > 4e-3, "the test's compression: {before}");
+    assert_eq!(pulling(&k_on), 0, "clamped kappa < 0");
+    assert!(pulling(&k_off) > 0, "the old rule pulled nowhere here");
+    for (name, e) in [("clamp", err_on), ("no clamp", err_off)] {
+        assert!(e < 0.25 * before, "{name}: error {e} from {before}");
+    }
+}
