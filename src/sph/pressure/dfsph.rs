@@ -74,6 +74,9 @@ pub struct Dfsph {
     active: Vec<bool>,
     rate: Vec<Real>,
     res: Vec<Real>,
+    /// The residual of the uncorrected velocity (the start of every round; kept, not summed
+    /// again).
+    res0: Vec<Real>,
     u: Vec<Vec3>,
     dv: Vec<Vec3>,
     pcg: Pcg<Real>,
@@ -367,6 +370,7 @@ impl Dfsph {
         let dt2 = dt * dt;
         // Residual of the uncorrected velocity and the initial active set.
         self.residual(kind, hood, v, density, dt, volume);
+        self.res0.clone_from(&self.res);
         self.initial_active(kind, density, time, kappa);
         // Warm start: last step's kappa on the active set (density solver). The divergence
         // solver starts from zero: its warm-started kappa_v drifts along the near-null modes
@@ -431,7 +435,7 @@ impl Dfsph {
                 break;
             }
             // Residual for the next round is still that of the uncorrected v.
-            self.residual(kind, hood, v, density, dt, volume);
+            self.res.copy_from_slice(&self.res0);
         }
         SolveStats {
             iterations,
@@ -575,6 +579,7 @@ impl Dfsph {
             dv: Vec::new(),
             pcg: Pcg::default(),
             saved: Vec::new(),
+            res0: Vec::new(),
         }
     }
 }
