@@ -82,6 +82,11 @@ pub struct ConcreteArgs {
     /// solver's, 0.05; 1e9 for no limit, the rule before stop 24; `[solver] max_dt_growth`).
     #[arg(long)]
     pub max_dt_growth: Option<f64>,
+    /// Particles within this distance (m) upstream of an outlet plane do not count for the
+    /// CFL limit (default: all count; `[solver] cfl_outlet_margin_m`; in the V-funnel 0.06
+    /// leaves out the jet below the door).
+    #[arg(long)]
+    pub cfl_outlet_margin: Option<f64>,
     /// The last one or two steps before each output share what is left (the rule before stop
     /// 24) instead of equal steps over the interval (`[solver] even_output_steps = false`).
     #[arg(long)]
@@ -112,6 +117,7 @@ impl ConcreteArgs {
             wall_pressure: self.wall_pressure,
             rheology_pressure_smoothing: self.rheology_pressure_smoothing,
             max_dt_growth: self.max_dt_growth,
+            cfl_outlet_margin: self.cfl_outlet_margin,
             uneven_output_steps: self.uneven_output_steps,
         }
     }

@@ -151,6 +151,10 @@ pub struct ConcreteCase {
     /// default 0.05); absent from the JSON (and so from the case key) when not set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_dt_growth: Option<Real>,
+    /// Particles within this distance upstream of the outlet do not count for the CFL limit
+    /// (`sph::setup::SolverParams::cfl_outlet_margin_m`); absent from the JSON when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cfl_outlet_margin_m: Option<Real>,
     /// Equal steps to each output time (`sph::setup::SolverParams::even_output_steps`,
     /// default true); absent from the JSON (and so from the case key) when not set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -354,6 +358,7 @@ impl ConcreteCase {
             wall_pressure: None,
             rheology_pressure_smoothing: None,
             max_dt_growth: None,
+            cfl_outlet_margin_m: None,
             even_output_steps: None,
         }
     }
@@ -415,6 +420,7 @@ impl ConcreteCase {
             .rheology_pressure_smoothing
             .or(s.solver.rheology_pressure_smoothing);
         s.solver.max_dt_growth = self.max_dt_growth.or(s.solver.max_dt_growth);
+        s.solver.cfl_outlet_margin_m = self.cfl_outlet_margin_m.or(s.solver.cfl_outlet_margin_m);
         s.solver.even_output_steps = self.even_output_steps.or(s.solver.even_output_steps);
         s.fluid.jitter = self.jitter;
         s.validate().map_err(CaseError::from)?;

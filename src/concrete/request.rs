@@ -56,6 +56,8 @@ pub struct CaseRequest {
     pub rheology_pressure_smoothing: bool,
     /// The most the time step may grow per step (default: the solver's, 0.05).
     pub max_dt_growth: Option<Real>,
+    /// Particles within this distance (m) upstream of an outlet do not count for the CFL.
+    pub cfl_outlet_margin: Option<Real>,
     /// The last one or two steps before an output share the rest (stops 1-23) instead of
     /// equal steps over the interval.
     pub uneven_output_steps: bool,
@@ -237,6 +239,14 @@ impl CaseRequest {
             }
         }
         case.max_dt_growth = self.max_dt_growth;
+        if let Some(m) = self.cfl_outlet_margin {
+            if !(m >= 0.0) {
+                return Err(bad(format!(
+                    "--cfl-outlet-margin = {m}: expected a distance >= 0 (m)"
+                )));
+            }
+        }
+        case.cfl_outlet_margin_m = self.cfl_outlet_margin;
         if self.uneven_output_steps {
             case.even_output_steps = Some(false);
         }

@@ -276,6 +276,10 @@ pub struct SolverSpec {
     /// `sph::setup::SolverParams::max_dt_growth`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_dt_growth: Option<Real>,
+    /// Particles closer than this (m) to an outlet plane, upstream, do not count for the CFL
+    /// limit (default: none; see `sph::setup::SolverParams::cfl_outlet_margin_m`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cfl_outlet_margin_m: Option<Real>,
     /// Equal steps to each output time (default true; false: the last one or two steps share
     /// the rest, stops 1-23; see `sph::setup::SolverParams::even_output_steps`).
     #[serde(default, skip_serializing_if = "Option::is_none")]

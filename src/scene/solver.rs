@@ -122,6 +122,7 @@ impl SceneSpec {
                 .rheology_pressure_smoothing
                 .unwrap_or(d.rheology_pressure_smoothing),
             max_dt_growth: s.max_dt_growth.unwrap_or(d.max_dt_growth),
+            cfl_outlet_margin_m: s.cfl_outlet_margin_m.or(d.cfl_outlet_margin_m),
             even_output_steps: s.even_output_steps.unwrap_or(d.even_output_steps),
         })
     }

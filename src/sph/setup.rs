@@ -369,6 +369,13 @@ pub struct SolverParams {
     /// steps are below the cap (the CFL limit), at 20 mm 6 %: the finer run flowed faster for
     /// it. An assumption of calib's, not the paper's.
     pub max_dt_growth: Real,
+    /// Particles closer than this (m) to an outlet plane, on its upstream side, do not count
+    /// for the CFL limit (None, the default: every particle counts). In the V-funnel the
+    /// limit is set by the jet falling between the door and the weighing plane 60 mm below
+    /// (up to 1.2 m/s at 10 mm against 0.3-0.45 m/s above the door; stop 25), so that 92 % of
+    /// the 10 mm steps are below the 5 ms cap. The jet is weighed, not modelled: an option
+    /// to measure, an assumption of calib's, not the paper's.
+    pub cfl_outlet_margin_m: Option<Real>,
     /// Land on output (and gate) times with equal steps over the whole interval to them,
     /// dt = remaining / ceil(remaining / dt_cfl) (default true), instead of the last one or
     /// two steps sharing what is left (false, stops 1-23), which cut a 5 ms step to 2.7 ms
@@ -433,6 +440,7 @@ impl Default for SolverParams {
             wall_pressure: WallPressure::Mirror,
             rheology_pressure_smoothing: false,
             max_dt_growth: DEFAULT_MAX_DT_GROWTH,
+            cfl_outlet_margin_m: None,
             even_output_steps: true,
         }
     }

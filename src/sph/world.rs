@@ -184,6 +184,20 @@ macro_rules! stage {
     };
 }
 
+/// The largest speed over the particles farther than `margin` (m) upstream of every outlet
+/// (a particle on the outlet's upstream side within `margin` of it does not count), m/s; 0
+/// when none counts. Chunk-ordered, so the same at any thread count.
+fn cfl_speed_of(v: &[Vec3], x: &[Vec3], outlets: &[HalfSpace], margin: Real) -> Real {
+    let (m, _) = reduce::max_with_index(v.len(), |i| {
+        if outlets.iter().any(|o| o.signed(x[i]) > -margin) {
+            0.0
+        } else {
+            v[i].norm2()
+        }
+    });
+    m.max(0.0).sqrt()
+}
+
 /// The step `dt` the CFL rule and the cap allow, limited to `1 + growth` times the last step
 /// `last_dt` (none before the first): it grows slowly and shrinks at once
 /// (`SolverParams::max_dt_growth`). The limit is on the step taken, landing included: a
@@ -657,7 +671,7 @@ impl World {
     /// own limit (WCSPH's acoustic one), at most `1 + max_dt_growth` times the last step, then
     /// landing on `target` or a gate time; `last_dt` is the last step's (0 before the first).
     fn time_step(&self, target: Real, last_dt: Real) -> Result<Real, SphError> {
-        let (vmax, _) = self.max_speed();
+        let vmax = self.cfl_speed();
         let g = self.gravity.norm();
         let v_eff = vmax + g * last_dt.max(self.params.min_dt_s);
         let mut dt = if v_eff > 0.0 {
@@ -689,6 +703,15 @@ impl World {
         }
         let remaining = target - self.time;
         Ok(landed(dt, remaining, self.params.even_output_steps))
+    }
+
+    /// The largest speed of the particles that count for the CFL limit (all but those within
+    /// [`SolverParams::cfl_outlet_margin_m`] upstream of an outlet).
+    fn cfl_speed(&self) -> Real {
+        match self.params.cfl_outlet_margin_m {
+            None => self.max_speed().0,
+            Some(m) => cfl_speed_of(&self.fluid.v, &self.fluid.x, &self.outlets, m),
+        }
     }
 
     fn max_speed(&self) -> (Real, usize) {
@@ -860,7 +883,27 @@ fn initial_velocities_and_mass(setup: &WorldSetup) -> Result<(Vec<Vec3>, Real), 
 
 #[cfg(test)]
 mod step_tests {
-    use super::{grown, landed, Real};
+    use super::{cfl_speed_of, grown, landed, HalfSpace, Real, Vec3};
+
+    #[test]
+    fn particles_near_an_outlet_do_not_set_the_cfl_speed() {
+        // an outlet removing below z = -0.06; a jet particle at z = -0.05 falls at 1.2 m/s,
+        // the bulk above moves at 0.4 m/s
+        let outlet = HalfSpace::new(Vec3::new(0.0, 0.0, -0.06), Vec3::new(0.0, 0.0, -1.0));
+        let x = [Vec3::new(0.0, 0.0, 0.1), Vec3::new(0.0, 0.0, -0.05)];
+        let v = [Vec3::new(0.0, 0.4, 0.0), Vec3::new(0.0, 0.0, -1.2)];
+        let o = [outlet];
+        assert!((cfl_speed_of(&v, &x, &o, 0.06) - 0.4).abs() < 1e-15);
+        assert!(
+            (cfl_speed_of(&v, &x, &o, 0.0) - 1.2).abs() < 1e-15,
+            "margin 0: all count"
+        );
+        assert_eq!(
+            cfl_speed_of(&v[1..], &x[1..], &o, 0.06),
+            0.0,
+            "only the jet: 0"
+        );
+    }
 
     #[test]
     fn the_step_grows_by_at_most_the_growth_and_shrinks_at_once() {
