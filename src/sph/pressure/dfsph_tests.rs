@@ -10,6 +10,25 @@ fn lcg(s: &mut u64) -> Real {
     ((*s >> 11) as Real) / ((1u64 << 53) as Real) - 0.5
 }
 
+/// The particles `x` sorted by cell of `grid`, their fluid pair list and an empty boundary one.
+fn sorted_pairs(grid: &Grid, k: &CubicSpline, x: &[Vec3]) -> (Vec<Vec3>, PairList, PairList) {
+    let mut cells = CellIndex::default();
+    let (mut keys, mut perm) = (vec![], vec![]);
+    cells.sort(grid, x, &mut keys, &mut perm);
+    let xs: Vec<Vec3> = perm.iter().map(|&p| x[p as usize]).collect();
+    let n = xs.len();
+    let mut fl = PairList::default();
+    let mut d = vec![0.0; n];
+    fl.build(grid, k, &xs, &xs, &cells, true, &vec![1.0; n], &mut d);
+    let mut bl = PairList::default();
+    let mut d2 = vec![0.0; n];
+    let empty = CellIndex {
+        cell_start: vec![0; grid.num_cells() + 1],
+    };
+    bl.build(grid, k, &xs, &[], &empty, false, &[], &mut d2);
+    (xs, fl, bl)
+}
+
 /// B^T is the adjoint of B: <B u, k> = <u, B^T k> (the CG needs a symmetric system).
 #[test]
 fn gradient_is_adjoint_of_divergence() {
@@ -36,36 +55,7 @@ fn gradient_is_adjoint_of_divergence() {
             periodic,
         )
         .unwrap();
-        let mut cells = CellIndex::default();
-        let (mut keys, mut perm) = (vec![], vec![]);
-        cells.sort(&grid, &x, &mut keys, &mut perm);
-        let xs: Vec<Vec3> = perm.iter().map(|&p| x[p as usize]).collect();
-        let mut fl = PairList::default();
-        let mut d = vec![0.0; xs.len()];
-        fl.build(
-            &grid,
-            &k,
-            &xs,
-            &xs,
-            &cells,
-            true,
-            &vec![1.0; xs.len()],
-            &mut d,
-        );
-        let mut bl = PairList::default();
-        let mut d2 = vec![0.0; xs.len()];
-        bl.build(
-            &grid,
-            &k,
-            &xs,
-            &[],
-            &CellIndex {
-                cell_start: vec![0; grid.num_cells() + 1],
-            },
-            false,
-            &[],
-            &mut d2,
-        );
+        let (xs, fl, bl) = sorted_pairs(&grid, &k, &x);
         let hood = Hood {
             fluid: &fl,
             boundary: &bl,
@@ -121,29 +111,8 @@ fn the_clamped_density_solve_never_pulls() {
         [false; 3],
     )
     .unwrap();
-    let mut cells = CellIndex::default();
-    let (mut keys, mut perm) = (vec![], vec![]);
-    cells.sort(&grid, &x, &mut keys, &mut perm);
-    let xs: Vec<Vec3> = perm.iter().map(|&p| x[p as usize]).collect();
+    let (xs, fl, bl) = sorted_pairs(&grid, &kern, &x);
     let n = xs.len();
-    let mut fl = PairList::default();
-    let mut sum = vec![0.0; n];
-    fl.build(
-        &grid,
-        &kern,
-        &xs,
-        &xs,
-        &cells,
-        true,
-        &vec![1.0; n],
-        &mut sum,
-    );
-    let mut bl = PairList::default();
-    let mut d2 = vec![0.0; n];
-    let empty = CellIndex {
-        cell_start: vec![0; grid.num_cells() + 1],
-    };
-    bl.build(&grid, &kern, &xs, &[], &empty, false, &[], &mut d2);
     let hood = Hood {
         fluid: &fl,
         boundary: &bl,
