@@ -171,6 +171,32 @@ impl Grid {
         n
     }
 
+    /// A lower bound of the squared distance from `x` (in cell `c`) to any point sorted into the
+    /// row of cells that starts at linear index `row_start` (a range of [`Grid::stencil_rows`]):
+    /// the distances along y and z to the faces of `x`'s cell that the row lies beyond. Only
+    /// for grids without periodic axes (where a row is never wrapped). A point in a cell below
+    /// lies below the cell's lower face, one above at or above its upper face (clamped points
+    /// only ever fall into the first and the last cell, outside the faces in between).
+    #[inline]
+    pub fn row_distance2(&self, x: Vec3, c: [usize; 3], row_start: usize) -> Real {
+        let y = (row_start / self.dims[0]) % self.dims[1];
+        let z = row_start / (self.dims[0] * self.dims[1]);
+        let mut d2 = 0.0;
+        for (axis, cell) in [(1, y), (2, z)] {
+            let own = c[axis];
+            let face = if cell < own {
+                own
+            } else if cell > own {
+                own + 1
+            } else {
+                continue;
+            };
+            let d = (self.origin[axis] + face as Real / self.inv_cell[axis]) - x[axis];
+            d2 += d * d;
+        }
+        d2
+    }
+
     /// The up-to-27 cells around cell `c` (fixed order; wrapped along periodic axes).
     #[inline]
     pub fn stencil(&self, c: [usize; 3], out: &mut [usize; 27]) -> usize {
@@ -341,6 +367,12 @@ impl PairList {
         self.chunks.resize_with(nchunks, PairChunk::default);
         self.chunks.truncate(nchunks);
         let r2max = kernel.support_radius2();
+        // Without periodic axes, x_i - x_j is the plain difference (grid.delta's, the same
+        // bits), and a row of cells farther than the support along y and z is skipped: its
+        // candidates would all fail the test below (a margin of 1e-6 of r^2 covers the
+        // rounding of the faces), so the pairs and their order are those of the full stencil.
+        let plain = grid.periodic == [false; 3];
+        let r2skip = r2max * (1.0 + 1e-6);
         self.chunks
             .par_iter_mut()
             .zip(density_out.par_chunks_mut(CHUNK))
@@ -356,16 +388,24 @@ impl PairList {
                 for (l, d) in dens.iter_mut().enumerate() {
                     let i = base + l;
                     let xi = queries[i];
-                    let ns = grid.stencil_rows(grid.cell_coords(xi), &mut rows);
+                    let ci = grid.cell_coords(xi);
+                    let ns = grid.stencil_rows(ci, &mut rows);
                     let mut rho = 0.0;
                     for &(lo, hi) in &rows[..ns] {
+                        if plain && grid.row_distance2(xi, ci, lo) > r2skip {
+                            continue;
+                        }
                         let range =
                             cells.cell_start[lo] as usize..cells.cell_start[hi + 1] as usize;
                         for j in range {
                             if same && j == i {
                                 continue;
                             }
-                            let xij = grid.delta(xi, points[j]);
+                            let xij = if plain {
+                                xi - points[j]
+                            } else {
+                                grid.delta(xi, points[j])
+                            };
                             let r2 = xij.norm2();
                             if r2 < r2max {
                                 let r = r2.sqrt();
@@ -466,14 +506,18 @@ mod tests {
         ((*seed >> 11) as Real) / ((1u64 << 53) as Real)
     }
 
-    fn check(periodic: [bool; 3]) {
+    /// Random points in the grid's box widened by `spill` on every side (points outside the
+    /// grid are clamped into its first and last cells); the pair lists against the O(N^2)
+    /// search.
+    fn check(periodic: [bool; 3], spill: Real) {
         let k = CubicSpline::new(0.013);
         let min = Vec3::new(0.0, 0.0, 0.0);
         let max = Vec3::new(0.2, 0.1, 0.12);
         let grid = Grid::new(min, max, k.support_radius(), periodic).unwrap();
         let mut s = 7u64;
+        let mut coord = |l: Real| -spill + (l + 2.0 * spill) * lcg(&mut s);
         let pts: Vec<Vec3> = (0..1500)
-            .map(|_| Vec3::new(0.2 * lcg(&mut s), 0.1 * lcg(&mut s), 0.12 * lcg(&mut s)))
+            .map(|_| Vec3::new(coord(0.2), coord(0.1), coord(0.12)))
             .collect();
         let mut cells = CellIndex::default();
         let (mut keys, mut perm) = (Vec::new(), Vec::new());
@@ -494,11 +538,17 @@ mod tests {
 
     #[test]
     fn grid_matches_naive_open() {
-        check([false; 3]);
+        check([false; 3], 0.0);
+    }
+
+    /// The skipped rows of [`Grid::row_distance2`] with clamped points in the edge cells.
+    #[test]
+    fn grid_matches_naive_with_points_outside_the_grid() {
+        check([false; 3], 0.03);
     }
 
     #[test]
     fn grid_matches_naive_periodic() {
-        check([true, false, true]);
+        check([true, false, true], 0.0);
     }
 }

@@ -85,6 +85,7 @@
 
 use crate::sph::neighbors::{Hood, PairList};
 use crate::sph::{Real, Sym3, Vec3};
+use rayon::prelude::*;
 
 type Mat3 = [[Real; 3]; 3];
 
@@ -121,8 +122,10 @@ pub struct DeferredInputs<'a> {
     pub stabilisation: Real,
 }
 
-/// a^SD_i + f a^HG_i - a^L_i per fluid particle, m/s^2 (see the module doc).
-pub fn correction(s: &DeferredInputs<'_>, out: &mut Vec<Vec3>) {
+/// a^SD_i + f a^HG_i - a^L_i per fluid particle, m/s^2 (see the module doc). `stress` is
+/// scratch: tau_i / rho_0^2 per particle, computed once here rather than once per pair (the
+/// same operations, so the same bits).
+pub fn correction(s: &DeferredInputs<'_>, stress: &mut Vec<Sym3>, out: &mut Vec<Vec3>) {
     let n = s.density.len();
     out.resize(n, Vec3::ZERO);
     let (rho, mu, lg, v) = (s.density, s.viscosity, s.velocity_gradient, s.velocity);
@@ -132,11 +135,13 @@ pub fn correction(s: &DeferredInputs<'_>, out: &mut Vec<Vec3>) {
     let c = 10.0 * s.laplacian_correction;
     let bf = s.boundary_factor;
     let f_hg = s.stabilisation;
-    // tau_i / rho_i^2 = 2 mu_i D_i / rho_i^2, D_i = sym(L_i)
-    let t = |i: usize| {
+    // tau_i / rho_0^2 = 2 mu_i D_i / rho_0^2, D_i = sym(L_i)
+    stress.clear();
+    stress.par_extend((0..n).into_par_iter().map(|i| {
         let k = 2.0 * mu[i] / (rho0 * rho0);
         Sym3(Sym3::sym_of(&lg[i]).0.map(|x| k * x))
-    };
+    }));
+    let t: &[Sym3] = stress;
     let mat_vec = |l: &Mat3, x: Vec3| {
         Vec3::new(
             l[0][0] * x[0] + l[0][1] * x[1] + l[0][2] * x[2],
@@ -145,14 +150,14 @@ pub fn correction(s: &DeferredInputs<'_>, out: &mut Vec<Vec3>) {
         )
     };
     PairList::gather2(out, s.hood.fluid, s.hood.boundary, |i, nf, nb| {
-        let ti = t(i);
+        let ti = t[i];
         let mut a = Vec3::ZERO;
         for k in 0..nf.len() {
             let j = nf.j[k] as usize;
             let x = nf.x[k];
             // grad W_ij = gf_ij x_ij
             let gw = x * nf.gf[k];
-            let tj = t(j);
+            let tj = t[j];
             a += (ti.mul_vec(gw) + tj.mul_vec(gw)) * m;
             // a^L_i: sum_j 10 mu_ij m gf (v_ij . x_ij) x_ij / (rho_i rho_j (|x_ij|^2 + eps))
             let kij =
@@ -257,7 +262,7 @@ mod tests {
             stabilisation: 1.0,
         };
         let mut out = Vec::new();
-        correction(&inputs, &mut out);
+        correction(&inputs, &mut Vec::new(), &mut out);
         let centre = Vec3::new(4.0 * dx, 4.0 * dx, 4.0 * dx);
         let i = x
             .iter()

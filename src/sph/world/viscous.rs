@@ -66,6 +66,8 @@ pub(super) struct ImplicitViscosity {
     pub(super) deferred: Vec<Vec3>,
     /// Corrected velocity gradients of this step, 1/s (deferred stress divergence only).
     pub(super) gradient: Vec<[[Real; 3]; 3]>,
+    /// Scratch of the deferred correction: tau_i / rho_0^2 per particle.
+    pub(super) stress: Vec<Sym3>,
 }
 
 impl ImplicitViscosity {
@@ -93,6 +95,7 @@ impl ImplicitViscosity {
             strain_op: Vec::new(),
             deferred: Vec::new(),
             gradient: Vec::new(),
+            stress: Vec::new(),
         }
     }
 }
@@ -215,7 +218,8 @@ impl World {
             no_slip_walls: matches!(self.params.viscosity.wall_law, WallLaw::NoSlip),
             stabilisation,
         };
-        deferred_stress::correction(&inputs, &mut self.viscosity.deferred);
+        let (stress, out) = (&mut self.viscosity.stress, &mut self.viscosity.deferred);
+        deferred_stress::correction(&inputs, stress, out);
     }
 
     /// The implicit viscosity solve. Returns CG iterations.
