@@ -263,15 +263,16 @@ fn an_ensemble_that_excludes_the_claim_fails() {
     );
 }
 
-/// report.json before verdicts (the tracked nightly reference): its checks read with the
-/// verdict that `pass` gives and no band, so `--compare` against it still works; a report
-/// with bands reads back as written.
+/// report.json before verdicts (the nightly reference tracked until 464dad4, kept as
+/// tests/fixtures/report_before_verdicts.json): its checks read with the verdict that `pass`
+/// gives and no band, so `--compare` against it still works; a report with bands reads back
+/// as written.
 #[test]
 fn reports_before_verdicts_still_read() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("results")
-        .join("reference")
-        .join("report.json");
+        .join("tests")
+        .join("fixtures")
+        .join("report_before_verdicts.json");
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(
         !text.contains("\"verdict\""),
@@ -381,4 +382,18 @@ fn pages_show_verdicts_and_bands() {
     let html = html::render(&r);
     assert!(html.contains("<tr class=\"unresolved\">") && html.contains(&n.text()));
     assert!(html.contains("A [") && html.contains("(n = 3)"));
+}
+
+/// The tracked nightly reference (results/reference/report.json, with verdicts since 464dad4)
+/// reads back, and compares equal to itself, so `calib report --compare` works against it.
+#[test]
+fn the_tracked_reference_reads() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("results")
+        .join("reference")
+        .join("report.json");
+    let r = pipeline::read(&path).unwrap();
+    assert!(!r.checks.is_empty());
+    assert!(r.checks.iter().any(|c| c.verdict != Verdict::of_pass(true)));
+    assert!(compare(&r, &r).is_empty());
 }
