@@ -315,6 +315,11 @@ pub struct SolverSpec {
     /// normal, so that the dummy particles' corrugation does not act as a friction.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wall_normal_projection: Option<bool>,
+    /// DFSPH, with `wall_normal_projection`: project each fluid particle's wall sum on the span
+    /// of the normals of the walls it sees instead of each term on its own wall's normal
+    /// (default false; see `sph::setup::DfsphParams::wall_projection_span`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_projection_span: Option<bool>,
     /// DFSPH: minimum pressure iterations (default 2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_iterations: Option<usize>,

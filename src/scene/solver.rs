@@ -41,6 +41,7 @@ impl SceneSpec {
                 wall_normal_projection: s
                     .wall_normal_projection
                     .unwrap_or(dfsph.wall_normal_projection),
+                wall_projection_span: s.wall_projection_span.unwrap_or(dfsph.wall_projection_span),
                 min_iterations: s.min_iterations.unwrap_or(dfsph.min_iterations),
                 max_iterations: s.max_iterations.unwrap_or(dfsph.max_iterations),
             }),
@@ -162,6 +163,7 @@ impl SceneSpec {
                 s.divergence_tension = Some(d.divergence_tension);
                 s.divergence_tension_until_s = d.divergence_tension_until_s;
                 s.wall_normal_projection = Some(d.wall_normal_projection);
+                s.wall_projection_span = Some(d.wall_projection_span);
                 s.min_iterations = Some(d.min_iterations);
                 s.max_iterations = Some(d.max_iterations);
             }

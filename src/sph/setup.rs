@@ -157,6 +157,18 @@ pub struct DfsphParams {
     /// CI (hydrostatic column twice, coarse slump, block below the slip yield stress; not
     /// investigated for lack of time), so it is an option until they are understood.
     pub wall_normal_projection: bool,
+    /// With `wall_normal_projection`: how the wall terms are projected. False (the default,
+    /// stop 21's rule): each boundary particle's term on its own wall's normal. True: each
+    /// fluid particle's wall sum in the span of the normals of the walls it sees
+    /// ([`crate::sph::boundary::NormalSpan`]; stop 27). Next to an edge where two walls meet
+    /// the per-particle rule drops each wall's share of the other's direction: a resting
+    /// column's particles in the bottom corners then carry 22-49 % less than rho g (H - z) at
+    /// 5 mm, with a checkerboard beside the side walls, where the span leaves them within
+    /// 1.2 %; the span keeps the corrugation in the plane of the two normals, which the
+    /// per-particle rule removes: the Newtonian free-slip V-funnel's mass out at 0.5 s moves
+    /// by 5.5 % from 5 to 1.25 ms with the span, 0.6 % with the per-particle rule
+    /// (tests/it/split_dt.rs). An assumption of calib's, either way.
+    pub wall_projection_span: bool,
     pub min_iterations: usize,
     pub max_iterations: usize,
 }
@@ -172,6 +184,7 @@ impl Default for DfsphParams {
             divergence_tension: true,
             divergence_tension_until_s: None,
             wall_normal_projection: false,
+            wall_projection_span: false,
             min_iterations: 2,
             max_iterations: 100,
         }

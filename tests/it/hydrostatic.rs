@@ -27,13 +27,42 @@ fn resting_column_with_extrapolated_wall_pressure() {
     column_text(&text, None, 0.01);
 }
 
+/// The same column with the wall-normal projection of the pressure systems (`[solver]
+/// wall_normal_projection = true`, not the default) by its span rule (`wall_projection_span =
+/// true`: each particle's wall sum in the span of the wall normals it sees,
+/// `sph::boundary::NormalSpan`) and the extrapolated wall pressure. Measured at 5 mm (stop 27): bottom wall / bulk line /
+/// gradient -0.37 / -0.48 / +0.09 %; held to 1 % as the column above. The rule before,
+/// (`wall_projection_span = false`, the projection's default), each boundary particle's term on
+/// its own wall's normal, fails here (stop 26: wall -4.9 %),
+/// and left the particles in the bottom corners short of rho g (H - z) (by 49 % in a corner of
+/// three walls) with a checkerboard beside the side walls, which `assert_bottom_layer` catches. With the
+/// mirrored pressure (`wall_pressure = "mirror"`) the projected column measures +3.2 % on the
+/// bottom wall at 5 mm: the side walls' lattice no longer holds the particles beside them up,
+/// the mirror's missing support along a side wall (see `WallPressure::Mirror`) is all that is
+/// left; not held by a test.
+#[test]
+fn resting_column_with_the_wall_normal_projection() {
+    let text =
+        format!("{SCENE}\n[solver]\nwall_pressure = \"pressure\"\nwall_normal_projection = true\nwall_projection_span = true\n");
+    assert_bottom_layer(column_text(&text, None, 0.01));
+}
+
 fn column(operator: Option<ViscosityOperatorKind>) {
     column_text(SCENE, operator, 0.03);
 }
 
+/// With the projection, the bottom layer's particles, corners included, each within 5 % of
+/// rho g (H - z) (measured at 5 mm, stop 27: the largest deviation -1.20 %; with the
+/// per-particle rule of stop 21 restored in a scratch build, -49.1 % and the wall 4290.3 Pa). Not asserted for the columns above: with the mirrored pressure
+/// and no projection the particle in a corner of three walls is +5.7 % (the largest), with the
+/// extrapolated pressure -1.6 %.
+fn assert_bottom_layer(deviation: Real) {
+    assert!(deviation.abs() < 0.05, "bottom layer off by {deviation}");
+}
+
 /// The column of `scene` at 5 mm: bottom wall pressure, the bulk line's bottom pressure and its
 /// gradient within `tol` (relative) of rho g H and rho g.
-fn column_text(scene: &str, operator: Option<ViscosityOperatorKind>, tol: Real) {
+fn column_text(scene: &str, operator: Option<ViscosityOperatorKind>, tol: Real) -> Real {
     // dx = 5 mm (20 x 20 x 40 particles). At the shipped 10 mm the same checks measure +5 %
     // (wall) and +3.8 % (extrapolated): the error halves per halving of dx (+1.1 %, +0.8 % here).
     let mut spec = scene_of(scene).with_dx(0.005);
@@ -89,6 +118,19 @@ fn column_text(scene: &str, operator: Option<ViscosityOperatorKind>, tol: Real) 
         .filter(|(z, _)| *z > 0.03 && *z < 0.15)
         .collect();
     let (p_bottom, slope) = line_fit(&pts);
+    // The bottom layer (centres below one spacing), corners included: the largest relative
+    // deviation of a particle's mean pressure from rho g (H - z), returned.
+    let bottom_layer = (0..n0)
+        .filter(|&i| sum_z[i] / (count as Real) < dx)
+        .map(|i| {
+            let (z, p) = (sum_z[i] / count as Real, sum_p[i] / count as Real);
+            p / (rho0 * g * (h_fluid - z)) - 1.0
+        })
+        .fold(0.0, |a: Real, b| if b.abs() > a.abs() { b } else { a });
+    eprintln!(
+        "bottom layer: largest deviation {:+.2} % of rho g (H - z)",
+        100.0 * bottom_layer
+    );
     let expected = rho0 * g * h_fluid;
     // The bottom pressure: the load on the bottom wall over its area (side walls carry none).
     let p_wall = -wall_fz / count as Real / (0.1 * 0.1);
@@ -106,4 +148,5 @@ fn column_text(scene: &str, operator: Option<ViscosityOperatorKind>, tol: Real) 
         (slope + rho0 * g).abs() < tol * rho0 * g,
         "pressure gradient {slope}"
     );
+    bottom_layer
 }

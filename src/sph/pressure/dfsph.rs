@@ -22,6 +22,7 @@
 //! BK17 factor as Jacobi preconditioner, which converges for any h/dx.
 
 use super::{Hood, PressureMethod, Stage};
+use crate::sph::boundary::NormalSpan;
 use crate::sph::fluid::{Fluid, ScalarWarm};
 use crate::sph::linsolve::{LinearSystem, Pcg, Stopping};
 use crate::sph::neighbors::PairList;
@@ -118,6 +119,7 @@ impl Dfsph {
         } else {
             &[]
         };
+        let span_rule = self.params.wall_projection_span;
         self.factor
             .par_chunks_mut(CHUNK)
             .zip(self.wall_grad.par_chunks_mut(CHUNK))
@@ -142,6 +144,15 @@ impl Dfsph {
                         for k in 0..nb.len() {
                             gb += nb.x[k] * (bv[nb.j[k] as usize] * nb.gf[k]);
                         }
+                    } else if span_rule {
+                        // the sum's part in the span of the walls' normals
+                        let mut span = NormalSpan::default();
+                        for k in 0..nb.len() {
+                            let b = nb.j[k] as usize;
+                            gb += nb.x[k] * (bv[b] * nb.gf[k]);
+                            span.add(normals[b]);
+                        }
+                        gb = span.project(gb);
                     } else {
                         // each term along its wall's normal (where known)
                         for k in 0..nb.len() {
@@ -631,6 +642,10 @@ impl PressureMethod for Dfsph {
 
     fn projects_wall_terms(&self) -> bool {
         self.params.wall_normal_projection
+    }
+
+    fn wall_projection_span(&self) -> bool {
+        self.params.wall_projection_span
     }
 
     fn wall_kappa(&self, fluid: &Fluid, i: usize, _rest_density: Real) -> (Real, Real) {

@@ -70,6 +70,13 @@ pub trait PressureMethod: Send + Sync {
         false
     }
 
+    /// With [`PressureMethod::projects_wall_terms`]: whether each fluid particle's wall sum is
+    /// projected on the span of its walls' normals rather than each term on its own wall's
+    /// normal (`DfsphParams::wall_projection_span`).
+    fn wall_projection_span(&self) -> bool {
+        false
+    }
+
     /// (w, kappa_i), m^2/s^2, such that the walls accelerated particle i in the last step by
     /// -w kappa_i sum_b V_b gradW_ib (see `World::pressure_force_on`).
     fn wall_kappa(&self, fluid: &Fluid, i: usize, rest_density: Real) -> (Real, Real);

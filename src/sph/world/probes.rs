@@ -40,6 +40,7 @@ impl World {
         let m = self.mass;
         let normals = &self.boundary_normal;
         let project = self.pressure.projects_wall_terms() && !normals.is_empty();
+        let span_rule = self.pressure.wall_projection_span();
         let mut total = Vec3::ZERO;
         for (ci, ch) in self.boundary_pairs.chunks.iter().enumerate() {
             for l in 0..ch.offsets.len() - 1 {
@@ -47,14 +48,28 @@ impl World {
                 // kappa such that the wall acceleration is -w kappa sum_b V_b gradW_ib
                 let (w, k) = self.pressure.wall_kappa(f, i, self.rest_density);
                 let nb = ch.nbrs(l);
+                let mut span = NormalSpan::default();
+                if project && span_rule {
+                    for q in 0..nb.len() {
+                        span.add(normals[nb.j[q] as usize]);
+                    }
+                }
                 for q in 0..nb.len() {
                     let b = nb.j[q] as usize;
                     if select(bx[b], bs[b]) {
                         // force on fluid: -m w k V_b gradW_ib; on the wall: the opposite
-                        // (along the wall's normal where the method projects it)
+                        // (projected as the method projects it)
                         let g = nb.x[q] * (m * w * k * bv[b] * nb.gf[q]);
-                        let nv = if project { normals[b] } else { Vec3::ZERO };
-                        total += if nv == Vec3::ZERO { g } else { nv * g.dot(nv) };
+                        let nv = if project && !span_rule {
+                            normals[b]
+                        } else {
+                            Vec3::ZERO
+                        };
+                        total += if nv == Vec3::ZERO {
+                            span.project(g)
+                        } else {
+                            nv * g.dot(nv)
+                        };
                         if let Some(gi) = self.wall_gravity.get(i) {
                             // the extrapolated wall pressure's part (`wall_pressure`), whole
                             let x = nb.x[q];
