@@ -63,7 +63,7 @@ impl Profile {
         }
     }
 
-    /// Under 60 minutes on 2 cores (dx = 15 mm).
+    /// dx = 15 mm: meant for under an hour on 2 cores, measured 132 min (stop 26, loaded machine).
     pub fn nightly() -> Profile {
         Profile {
             name: "nightly",
@@ -106,7 +106,7 @@ impl crate::choice::Choice for Profile {
             (
                 Profile::nightly(),
                 "nightly",
-                "Under 60 minutes on 2 cores (dx = 15 mm)",
+                "dx = 15 mm: about 2 hours on 2 cores (132 min measured; an hour is the aim)",
             ),
             (
                 Profile::paper(),
