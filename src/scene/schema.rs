@@ -259,6 +259,11 @@ pub struct SolverSpec {
     /// (default false; see `sph::setup::SolverParams::slip_drag_from_start_velocity`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slip_drag_from_start_velocity: Option<bool>,
+    /// Viscosity solves per step under a wall-slip law, each after the first with the drag
+    /// linearised at the last one's solution (default 1; see
+    /// `sph::setup::SolverParams::slip_drag_passes`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slip_drag_passes: Option<usize>,
     /// With `lagged_pressure`: the strain rate from the velocity before the pressure correction
     /// (default false; see `sph::setup::SolverParams::rheology_from_viscous_velocity`).
     #[serde(default, skip_serializing_if = "Option::is_none")]

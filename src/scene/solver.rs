@@ -109,6 +109,7 @@ impl SceneSpec {
             slip_drag_from_start_velocity: s
                 .slip_drag_from_start_velocity
                 .unwrap_or(d.slip_drag_from_start_velocity),
+            slip_drag_passes: s.slip_drag_passes.unwrap_or(d.slip_drag_passes),
             rheology_from_viscous_velocity: s
                 .rheology_from_viscous_velocity
                 .unwrap_or(d.rheology_from_viscous_velocity),

@@ -352,6 +352,14 @@ pub struct SolverParams {
     /// until the wall-normal projection took that away). With true the coefficient is taken at
     /// the step's start velocity v^n, which a steady slide or creep shares with the solution.
     pub slip_drag_from_start_velocity: bool,
+    /// Passes of the viscosity solve per step when a wall-slip law acts (default 1). Each pass
+    /// after the first solves again from the same predicted velocity with the drag linearised
+    /// at the last pass's solution: a Picard iteration on the drag coefficient
+    /// eta_s + tau_sy / max(|v_t|, v_c), whose fixed point is the law taken at the step's own
+    /// end velocity (neither one step of acceleration ahead, as at the predicted velocity, nor
+    /// one behind, as at the start velocity). Each pass costs a viscosity solve. An assumption
+    /// of calib's.
+    pub slip_drag_passes: usize,
     /// With `lagged_pressure`: the rheology's strain rate from the last step's velocity right
     /// after its viscosity solve (which saw the lagged pressure), before its pressure
     /// correction (default false: the step's start velocity). The pressure's step-to-step change dt (a_p^new - a_p^old) reaches the start
@@ -449,6 +457,7 @@ impl Default for SolverParams {
             rheology_iterations: 1,
             rheology_pressure_filter_s: None,
             slip_drag_from_start_velocity: false,
+            slip_drag_passes: 1,
             rheology_from_viscous_velocity: false,
             wall_pressure: WallPressure::Mirror,
             rheology_pressure_smoothing: false,

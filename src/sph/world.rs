@@ -112,6 +112,9 @@ pub struct World {
     scratch_state: Vec<super::rheology::StateSlots>,
     /// The step's start velocity (`slip_drag_from_start_velocity`).
     scratch_vn: Vec<Vec3>,
+    /// `slip_drag_passes`: the velocity each pass starts from, and the last pass's solution.
+    scratch_slip_start: Vec<Vec3>,
+    scratch_slip_v: Vec<Vec3>,
     /// The last step's start velocity ([`WallPressure::Relative`]; moves with the particles).
     start_velocity: Option<VectorWarm>,
     /// The last step's pressure acceleration ([`WallPressure::Pressure`]; moves with the
@@ -334,6 +337,8 @@ impl World {
             scratch_impulse: Vec::new(),
             scratch_state: Vec::new(),
             scratch_vn: Vec::new(),
+            scratch_slip_start: Vec::new(),
+            scratch_slip_v: Vec::new(),
             fluid,
             cells: CellIndex::default(),
             fluid_pairs: PairList::default(),

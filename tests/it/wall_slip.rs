@@ -145,3 +145,16 @@ fn block_creeps_at_the_predicted_velocity_linearisations_root_with_the_projectio
     eprintln!("stick, projected, predicted-velocity drag: {v:.3e} m/s, root + shear {expect:.3e}");
     assert!((v - expect).abs() < 0.05 * expect, "creeps at {v} m/s");
 }
+
+/// The drag's Picard passes (`slip_drag_passes = 3`, stop 27): each viscosity solve after the
+/// first linearises the drag at the last one's solution, so that the fixed point is the law at
+/// the step's end velocity, and the block creeps at the law's speed plus its internal shear, as
+/// with the start-velocity linearisation but without its lag of a step. Measured (stop 27):
+/// 7.78e-4 m/s against 7.95e-4 (-2.1 %) with 3 and with 5 passes; with 2, 1.51e-3.
+#[test]
+fn block_creeps_at_the_law_with_the_drags_picard_passes() {
+    let (v, tau_w) = slide_with(0.05, "wall_normal_projection = true\nslip_drag_passes = 3");
+    let expect = tau_w / (ETA_S + TAU_SY / 1e-3) + internal_shear(0.05);
+    eprintln!("stick, projected, 3 drag passes: {v:.3e} m/s, law + shear {expect:.3e} m/s");
+    assert!((v - expect).abs() < 0.05 * expect, "creeps at {v} m/s");
+}

@@ -222,8 +222,34 @@ impl World {
         deferred_stress::correction(&inputs, stress, out);
     }
 
-    /// The implicit viscosity solve. Returns CG iterations.
+    /// The implicit viscosity solve, [`SolverParams::slip_drag_passes`] times where a
+    /// wall-slip law acts, each pass after the first from the same velocity with the drag
+    /// linearised at the last pass's solution. Returns CG iterations.
     pub(super) fn viscosity_solve(&mut self, dt: Real) -> usize {
+        let passes = self.params.slip_drag_passes.max(1);
+        if passes == 1 {
+            return self.viscosity_solve_once(dt, false);
+        }
+        let mut start = std::mem::take(&mut self.scratch_slip_start);
+        start.clear();
+        start.extend_from_slice(&self.fluid.v);
+        let mut it = self.viscosity_solve_once(dt, false);
+        for _ in 1..passes {
+            if self.viscosity.drag.is_empty() {
+                break;
+            }
+            self.scratch_slip_v.clear();
+            self.scratch_slip_v.extend_from_slice(&self.fluid.v);
+            self.fluid.v.copy_from_slice(&start);
+            it += self.viscosity_solve_once(dt, true);
+        }
+        self.scratch_slip_start = start;
+        it
+    }
+
+    /// One implicit viscosity solve; with `at_last_pass` the wall-slip drag is linearised at
+    /// `scratch_slip_v` (the last pass's solution).
+    fn viscosity_solve_once(&mut self, dt: Real, at_last_pass: bool) -> usize {
         let mut drag = std::mem::take(&mut self.viscosity.drag);
         wall_slip::drag_blocks(
             &wall_slip::SlipInputs {
@@ -233,7 +259,9 @@ impl World {
                 mass: self.mass,
                 density: &self.fluid.rho,
                 velocity: &self.fluid.v,
-                slip_velocity: if self.params.slip_drag_from_start_velocity {
+                slip_velocity: if at_last_pass {
+                    &self.scratch_slip_v
+                } else if self.params.slip_drag_from_start_velocity {
                     &self.scratch_vn
                 } else {
                     &self.fluid.v
