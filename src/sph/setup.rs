@@ -162,7 +162,7 @@ pub struct DfsphParams {
     /// fluid particle's wall sum in the span of the normals of the walls it sees
     /// ([`crate::sph::boundary::NormalSpan`]; stop 27). Next to an edge where two walls meet
     /// the per-particle rule drops each wall's share of the other's direction: a resting
-    /// column's particles in the bottom corners then carry 22-49 % less than rho g (H - z) at
+    /// column's bottom-corner particles then carry 22-49 % less than rho g (H - z) at
     /// 5 mm, with a checkerboard beside the side walls, where the span leaves them within
     /// 1.2 %; the span keeps the corrugation in the plane of the two normals, which the
     /// per-particle rule removes: the Newtonian free-slip V-funnel's mass out at 0.5 s moves

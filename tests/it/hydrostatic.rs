@@ -30,20 +30,22 @@ fn resting_column_with_extrapolated_wall_pressure() {
 /// The same column with the wall-normal projection of the pressure systems (`[solver]
 /// wall_normal_projection = true`, not the default) by its span rule (`wall_projection_span =
 /// true`: each particle's wall sum in the span of the wall normals it sees,
-/// `sph::boundary::NormalSpan`) and the extrapolated wall pressure. Measured at 5 mm (stop 27): bottom wall / bulk line /
-/// gradient -0.37 / -0.48 / +0.09 %; held to 1 % as the column above. The rule before,
-/// (`wall_projection_span = false`, the projection's default), each boundary particle's term on
-/// its own wall's normal, fails here (stop 26: wall -4.9 %),
-/// and left the particles in the bottom corners short of rho g (H - z) (by 49 % in a corner of
-/// three walls) with a checkerboard beside the side walls, which `assert_bottom_layer` catches. With the
+/// `sph::boundary::NormalSpan`) and the extrapolated wall pressure. Measured at 5 mm (stop
+/// 27): bottom wall / bulk line / gradient -0.37 / -0.48 / +0.09 %; held to 1 % as the column
+/// above. The projection's other rule (`wall_projection_span = false`, stop 21's), each
+/// boundary particle's term on its own wall's normal, fails here (stop 26: wall -4.9 %) and
+/// leaves the bottom corners short of rho g (H - z) (the worst bottom-layer particle by 49 %)
+/// with a checkerboard beside the side walls, which `assert_bottom_layer` catches. With the
 /// mirrored pressure (`wall_pressure = "mirror"`) the projected column measures +3.2 % on the
 /// bottom wall at 5 mm: the side walls' lattice no longer holds the particles beside them up,
 /// the mirror's missing support along a side wall (see `WallPressure::Mirror`) is all that is
 /// left; not held by a test.
 #[test]
 fn resting_column_with_the_wall_normal_projection() {
-    let text =
-        format!("{SCENE}\n[solver]\nwall_pressure = \"pressure\"\nwall_normal_projection = true\nwall_projection_span = true\n");
+    let text = format!(
+        "{SCENE}\n[solver]\nwall_pressure = \"pressure\"\nwall_normal_projection = true\n\
+         wall_projection_span = true\n"
+    );
     assert_bottom_layer(column_text(&text, None, 0.01));
 }
 
@@ -53,9 +55,9 @@ fn column(operator: Option<ViscosityOperatorKind>) {
 
 /// With the projection, the bottom layer's particles, corners included, each within 5 % of
 /// rho g (H - z) (measured at 5 mm, stop 27: the largest deviation -1.20 %; with the
-/// per-particle rule of stop 21 restored in a scratch build, -49.1 % and the wall 4290.3 Pa). Not asserted for the columns above: with the mirrored pressure
-/// and no projection the particle in a corner of three walls is +5.7 % (the largest), with the
-/// extrapolated pressure -1.6 %.
+/// per-particle rule of stop 21 restored in a scratch build, -49.1 % and the wall 4290.3 Pa).
+/// Not asserted for the columns above: with the mirrored pressure and no projection the
+/// largest deviation is +5.7 %, with the extrapolated pressure -1.6 %.
 fn assert_bottom_layer(deviation: Real) {
     assert!(deviation.abs() < 0.05, "bottom layer off by {deviation}");
 }
