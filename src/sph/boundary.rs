@@ -50,6 +50,17 @@ impl Boundary {
     }
 }
 
+/// `g` along the unit wall normal `n` (stop 21's per-particle rule); all of `g` where no normal
+/// is known (`n` zero).
+#[inline]
+pub fn along_normal(n: Vec3, g: Vec3) -> Vec3 {
+    if n == Vec3::ZERO {
+        g
+    } else {
+        n * g.dot(n)
+    }
+}
+
 /// Distinct wall normals closer than this (length of the part of a normal outside the span of
 /// those already taken) count as one direction.
 const SPAN_TOLERANCE: Real = 1e-3;
@@ -64,8 +75,8 @@ const SPAN_TOLERANCE: Real = 1e-3;
 /// walls) it is the plane of the two normals, so only the component along the edge goes and
 /// each wall's share of the other's direction stays, as unprojected. Projecting each boundary
 /// particle's term on its own wall's normal instead (stop 21's rule) breaks that sharing next to
-/// an edge: a resting column's corner particles then carried 1000 Pa less than rho g H of
-/// 4,500 (5 mm, issue 12, stop 27). Three independent normals (a corner of three walls) or
+/// an edge: a resting column's bottom-corner particles then carried 22-49 % less than
+/// rho g (H - z) (5 mm, issue 12, stop 27). Three independent normals (a corner of three walls) or
 /// none known: the sum is kept whole.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct NormalSpan {

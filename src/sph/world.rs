@@ -14,7 +14,7 @@ pub use super::strain_rate::MIN_CORRECTION_EIGENVALUE;
 pub use diagnostics::SphError;
 pub use probes::Sample;
 
-use super::boundary::{Boundary, NormalSpan};
+use super::boundary::{along_normal, Boundary, NormalSpan};
 use super::counters::{timed, Counters};
 use super::fluid::{Fluid, ScalarWarm, Seed, VectorWarm};
 use super::kernel::CubicSpline;

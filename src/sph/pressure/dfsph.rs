@@ -22,7 +22,7 @@
 //! BK17 factor as Jacobi preconditioner, which converges for any h/dx.
 
 use super::{Hood, PressureMethod, Stage};
-use crate::sph::boundary::NormalSpan;
+use crate::sph::boundary::{along_normal, NormalSpan};
 use crate::sph::fluid::{Fluid, ScalarWarm};
 use crate::sph::linsolve::{LinearSystem, Pcg, Stopping};
 use crate::sph::neighbors::PairList;
@@ -157,9 +157,7 @@ impl Dfsph {
                         // each term along its wall's normal (where known)
                         for k in 0..nb.len() {
                             let b = nb.j[k] as usize;
-                            let g = nb.x[k] * (bv[b] * nb.gf[k]);
-                            let nv = normals[b];
-                            gb += if nv == Vec3::ZERO { g } else { nv * g.dot(nv) };
+                            gb += along_normal(normals[b], nb.x[k] * (bv[b] * nb.gf[k]));
                         }
                     }
                     *wslot = gb;

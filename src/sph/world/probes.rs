@@ -60,15 +60,10 @@ impl World {
                         // force on fluid: -m w k V_b gradW_ib; on the wall: the opposite
                         // (projected as the method projects it)
                         let g = nb.x[q] * (m * w * k * bv[b] * nb.gf[q]);
-                        let nv = if project && !span_rule {
-                            normals[b]
+                        total += if project && !span_rule {
+                            along_normal(normals[b], g)
                         } else {
-                            Vec3::ZERO
-                        };
-                        total += if nv == Vec3::ZERO {
-                            span.project(g)
-                        } else {
-                            nv * g.dot(nv)
+                            span.project(g) // all of g when not projecting
                         };
                         if let Some(gi) = self.wall_gravity.get(i) {
                             // the extrapolated wall pressure's part (`wall_pressure`), whole

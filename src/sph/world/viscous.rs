@@ -238,9 +238,10 @@ impl World {
             if self.viscosity.drag.is_empty() {
                 break;
             }
-            self.scratch_slip_v.clear();
-            self.scratch_slip_v.extend_from_slice(&self.fluid.v);
-            self.fluid.v.copy_from_slice(&start);
+            // the last pass's solution becomes the drag's velocity; restart from `start`
+            std::mem::swap(&mut self.scratch_slip_v, &mut self.fluid.v);
+            self.fluid.v.clear();
+            self.fluid.v.extend_from_slice(&start);
             it += self.viscosity_solve_once(dt, true);
         }
         self.scratch_slip_start = start;
