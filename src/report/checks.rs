@@ -309,8 +309,47 @@ fn fit_checks(vfunnel: &[VfunnelSeries], out: &mut Vec<Check>) {
                 );
                 out.push(claim.single(Some(v), |m| determined && (m - table).abs() <= tol));
             }
+            if let Some(d) = &f.d_sigma {
+                out.push(d_sigma_check(&s.mix, d));
+            }
         }
     }
+}
+
+/// The fitted restraint stress at the strain limit, d_sigma = gamma_f b - gamma_f^2 a (the
+/// one number a V-funnel curve determines, [`crate::calibrate::multilevel`]), against Table
+/// 2's a, b: within max(2 SE + |resolution|, 10 %), the interval of the fit's own error bars
+/// (statistical, and the change between its two spacings) as issue 14 defines it for the
+/// recovery; and determined: SE <= 25 % of it, as for a and b.
+fn d_sigma_check(mix: &str, d: &DSigmaFit) -> Check {
+    let table = d.table_d_sigma_pa;
+    let tol = (2.0 * d.se_pa + d.resolution_pa.abs()).max(0.10 * table.abs());
+    let determined = d.se_pa <= 0.25 * table.abs();
+    let levels = d
+        .levels
+        .iter()
+        .zip(&d.level_points)
+        .map(|(name, n)| format!("{n} {name}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    Claim::new(
+        format!("fit.{mix}.d_sigma"),
+        format!(
+            "Fitted restraint stress at the strain limit of {mix}, gamma_f b - gamma_f^2 a \
+             (gamma_f = {}; SE {:.1} Pa, resolution {:+.1} Pa; points: {levels})",
+            d.strain_limit, d.se_pa, d.resolution_pa
+        ),
+        "Pa",
+        format!("{table:.1} Pa (Table 2's a, b)"),
+        format!(
+            "within max(2 SE + |resolution|, 10 %) = {tol:.1} Pa, and determined: SE <= 25 % \
+             of it"
+        ),
+        0.05 * table.abs(),
+    )
+    .single(Some(d.d_sigma_pa), |m| {
+        determined && (m - table).abs() <= tol
+    })
 }
 
 /// The factor that scales a series' Delta N to the paper's particle count.

@@ -113,7 +113,8 @@ fn vfunnel_figures(inp: &ReportInputs) -> String {
 fn fits_table(inp: &ReportInputs) -> String {
     let mut body = String::new();
     body += "<h2>Fitted restraint parameters</h2>\n<table><tr><th>mix</th><th>a [Pa]</th>\
-             <th>b [Pa]</th><th>corr(a, b)</th><th>Table 2 a, b [Pa]</th><th>RMS residual \
+             <th>b [Pa]</th><th>corr(a, b)</th><th>Table 2 a, b [Pa]</th><th>d_sigma [Pa] \
+             (statistical, resolution)</th><th>Table 2 d_sigma [Pa]</th><th>RMS residual \
              [kg]</th><th>evaluations</th><th>identifiability</th></tr>\n";
     for s in &inp.vfunnel {
         if let Some(f) = &s.fit {
@@ -121,15 +122,27 @@ fn fits_table(inp: &ReportInputs) -> String {
                 Some(e) => format!("{v:.0} &#177; {e:.0}"),
                 None => format!("{v:.0} (no SE)"),
             };
+            let (ds, ds_table) = match &f.d_sigma {
+                Some(d) => (
+                    format!(
+                        "{:.1} &#177; {:.1}, {:+.1}",
+                        d.d_sigma_pa, d.se_pa, d.resolution_pa
+                    ),
+                    format!("{:.1}", d.table_d_sigma_pa),
+                ),
+                None => ("-".to_string(), "-".to_string()),
+            };
             body += &format!(
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}, {}</td><td>{:.4}</td>\
-                 <td>{}</td><td>{}</td></tr>\n",
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}, {}</td><td>{}</td>\
+                 <td>{}</td><td>{:.4}</td><td>{}</td><td>{}</td></tr>\n",
                 esc(&s.mix),
                 pm(f.a_pa, f.se_a_pa),
                 pm(f.b_pa, f.se_b_pa),
                 fmt_opt(f.correlation),
                 f.table_a_pa,
                 f.table_b_pa,
+                ds,
+                ds_table,
                 f.cost_kg,
                 f.evaluations,
                 esc(&f.identifiability)

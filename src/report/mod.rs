@@ -38,6 +38,31 @@ pub struct FitSummary {
     /// The values the data were generated with / the paper's Table 2.
     pub table_a_pa: f64,
     pub table_b_pa: f64,
+    /// The restraint stress at the strain limit, d_sigma = gamma_f b - gamma_f^2 a, as the
+    /// multilevel fit (`calib fit`'s method) reports it; None in reports whose fits searched
+    /// a and b directly (before stop 28).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub d_sigma: Option<DSigmaFit>,
+}
+
+/// The identifiable coordinate of a multilevel fit
+/// ([`crate::calibrate::multilevel`]): d_sigma with its statistical and resolution error bars,
+/// and the value the Table 2 (a, b) give.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct DSigmaFit {
+    pub d_sigma_pa: f64,
+    /// Statistical standard error, Pa.
+    pub se_pa: f64,
+    /// The fine answer minus the coarse one, Pa (0 for a one-level fit).
+    pub resolution_pa: f64,
+    /// gamma_f (the strain limit) of the mix.
+    pub strain_limit: f64,
+    /// gamma_f b - gamma_f^2 a at Table 2's a, b.
+    pub table_d_sigma_pa: f64,
+    /// The fit's levels, in order ("coarse 20.0 mm", "fine 15.0 mm"; "single" and "refine"
+    /// at one level), and the points evaluated at each (cache hits included).
+    pub levels: Vec<String>,
+    pub level_points: Vec<usize>,
 }
 
 /// One series' V-funnel results.

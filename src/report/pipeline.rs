@@ -24,7 +24,6 @@ const QUICK_SLUMP_END_S: f64 = 5.0;
 pub struct Profile {
     pub name: &'static str,
     pub vfunnel_dx_m: f64,
-    pub fit_max_iters: u64,
     pub lbox_dx_m: f64,
     pub lbox_end_s: f64,
     pub heat_theta_f: Vec<f64>,
@@ -49,7 +48,6 @@ impl Profile {
         Profile {
             name: "quick",
             vfunnel_dx_m: 0.025,
-            fit_max_iters: 4,
             lbox_dx_m: 0.03,
             lbox_end_s: 2.0,
             heat_theta_f: vec![0.22, 0.32],
@@ -68,7 +66,6 @@ impl Profile {
         Profile {
             name: "nightly",
             vfunnel_dx_m: 0.015,
-            fit_max_iters: 12,
             lbox_dx_m: 0.015,
             lbox_end_s: 3.0,
             heat_theta_f: vec![0.22, 0.27, 0.32],
@@ -82,12 +79,11 @@ impl Profile {
     }
 
     /// The paper's resolution (dx = 10 mm): hours. The nightly's grid, ladder, times and
-    /// replicas, at 10 mm and with a longer fit.
+    /// replicas, at 10 mm.
     pub fn paper() -> Profile {
         Profile {
             name: "paper",
             vfunnel_dx_m: 0.01,
-            fit_max_iters: 20,
             lbox_dx_m: 0.01,
             slump_dx_m: 0.01,
             ..Profile::nightly()

@@ -113,6 +113,45 @@ fn checks_on_synthetic_inputs() {
     }
 }
 
+/// The d_sigma check of a multilevel fit: within max(2 SE + |resolution|, 10 %) of Table 2's
+/// gamma_f b - gamma_f^2 a passes (the resolution bar counts), beyond it fails, and so does a
+/// value the data do not determine (SE above 25 % of it); a fit without d_sigma has no check.
+#[test]
+fn the_fitted_d_sigma_is_judged_with_both_error_bars() {
+    let table = 0.55 * 1200.0 - 0.55f64.powi(2) * 1100.0; // 327.25 Pa
+    let with = |d: f64, se: f64, res: f64| {
+        let mut inp = inputs();
+        inp.vfunnel[1].fit = Some(FitSummary {
+            table_a_pa: 1100.0,
+            table_b_pa: 1200.0,
+            d_sigma: Some(DSigmaFit {
+                d_sigma_pa: d,
+                se_pa: se,
+                resolution_pa: res,
+                strain_limit: 0.55,
+                table_d_sigma_pa: table,
+                levels: vec!["coarse 20.0 mm".into(), "fine 15.0 mm".into()],
+                level_points: vec![12, 5],
+            }),
+            ..Default::default()
+        });
+        let c = checks(&inp);
+        let k = c.iter().find(|c| c.id == "fit.series2.d_sigma").cloned();
+        assert!(c.iter().all(|c| c.id != "fit.series1.d_sigma"));
+        k.unwrap()
+    };
+    // 2 x 20 + 30 = 70 Pa > 10 % (32.7 Pa): 390 is 62.75 Pa off, passes; 400 (72.75) fails
+    assert!(with(390.0, 20.0, -30.0).pass);
+    assert!(!with(400.0, 20.0, -30.0).pass);
+    // without the resolution bar the 10 % floor: 355 (27.75 off) passes, 365 (37.75) fails
+    assert!(with(355.0, 5.0, 0.0).pass);
+    assert!(!with(365.0, 5.0, 0.0).pass);
+    // undetermined: SE 90 Pa > 25 % of 327.25, even at the right value
+    let u = with(327.25, 90.0, 0.0);
+    assert!(!u.pass && u.verdict == Verdict::Fail && u.band.is_none());
+    assert_eq!(u.measured, Some(327.25));
+}
+
 /// A Delta N curve rising at 20 particles/s to `max` (reached at max/20 s).
 fn rise_to(max: f64) -> TimeCurve {
     curve(move |t| (20.0 * t).min(max))

@@ -4,10 +4,10 @@
 //! read the curves (misfit, outflow time, nb's excess).
 
 use super::pipeline::{Profile, ReportError};
-use super::{FitSummary, VfunnelRun, VfunnelSeries};
+use super::{DSigmaFit, FitSummary, VfunnelRun, VfunnelSeries};
 use crate::calibrate::cache::Run;
 use crate::calibrate::objective::case_at;
-use crate::calibrate::{self, FitJob, Series, SimCache};
+use crate::calibrate::{self, FitJob, Method, Series, SimCache};
 use crate::concrete::{ConcreteCase, MixBook};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -34,7 +34,11 @@ pub(super) fn fit_stage(
     let (ta, tb) = (m.mix.restraint.a_pa, m.mix.restraint.b_pa);
     let mut job = FitJob::new(data.clone(), m, cache.to_path_buf());
     job.dx_m = p.vfunnel_dx_m;
-    job.max_iters = p.fit_max_iters;
+    // The method of `calib fit`, the main job: d_sigma on coarse runs, then the profile's
+    // spacing. Nelder-Mead in (a, b), the report's method until stop 27, spent 38 and 44
+    // simulations at 15 mm on the nightly (845 and 1995 s of its 7927 s, stop 26's reference)
+    // walking a direction the V-funnel does not determine.
+    job.method = Method::Multilevel;
     let quiet_line = quiet;
     let (rep, curves) = calibrate::fit(&job, move |pr: &calibrate::Progress| {
         if !quiet_line {
@@ -52,13 +56,28 @@ pub(super) fn fit_stage(
         se_b_pa: u.and_then(|u| u.standard_error_b_pa),
         correlation: u.and_then(|u| u.correlation),
         identifiability: u.map_or_else(
-            || rep.uncertainty_error.clone().unwrap_or_default(),
+            || {
+                rep.multilevel
+                    .as_ref()
+                    .map(|m| m.verdict.clone())
+                    .or_else(|| rep.uncertainty_error.clone())
+                    .unwrap_or_default()
+            },
             |u| u.verdict.clone(),
         ),
         cost_kg: rep.cost_kg,
         evaluations: rep.evaluations as usize,
         table_a_pa: ta,
         table_b_pa: tb,
+        d_sigma: rep.multilevel.as_ref().map(|ml| DSigmaFit {
+            d_sigma_pa: ml.d_sigma_pa,
+            se_pa: ml.d_sigma_se_pa,
+            resolution_pa: ml.d_sigma_resolution_pa,
+            strain_limit: ml.strain_limit,
+            table_d_sigma_pa: ml.strain_limit * tb - ml.strain_limit.powi(2) * ta,
+            levels: ml.levels.iter().map(|l| l.name.clone()).collect(),
+            level_points: ml.levels.iter().map(|l| l.points.len()).collect(),
+        }),
     };
     let status = format!(
         "{} simulations run, {} from the cache",

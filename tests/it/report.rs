@@ -118,6 +118,31 @@ fn quick_profile_writes_the_report_and_it_renders() {
         assert!(c["measured"].is_number(), "check {} has no value", c["id"]);
     }
     check_verdicts(&r, &err);
+    // the fits are `calib fit`'s multilevel fits: each series has its d_sigma check, whose
+    // reference is Table 2's gamma_f b - gamma_f^2 a (series 2: 0.55 x 1200 - 0.55^2 x 1100)
+    for (mix, table) in [
+        ("series1", 0.52 * 1080.0 - 0.52f64.powi(2) * 1040.0),
+        ("series2", 327.25),
+    ] {
+        let id = format!("fit.{mix}.d_sigma");
+        let c = checks
+            .iter()
+            .find(|c| c["id"] == id.as_str())
+            .unwrap_or_else(|| panic!("no check {id}"));
+        let d = &r["inputs"]["vfunnel"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["mix"] == mix)
+            .unwrap()["fit"]["d_sigma"];
+        assert_eq!(c["measured"], d["d_sigma_pa"], "{id}");
+        let t = d["table_d_sigma_pa"].as_f64().unwrap();
+        assert!(
+            (t - table).abs() < 1e-9,
+            "{id}: Table 2's d_sigma {t}, expected {table}"
+        );
+        assert!(d["se_pa"].as_f64().unwrap() > 0.0, "{id}: {d}");
+    }
     for s in r["inputs"]["stages"].as_array().unwrap() {
         assert!(
             !s["status"].as_str().unwrap().starts_with("failed"),
