@@ -1,5 +1,5 @@
 //! `calib converge vfunnel|lbox|STUDY.toml [--ladder 0.02,0.015,0.01] [--times T,...]
-//! [--restraint on|off|both] [the options of calib sim vfunnel|lbox] [--out DIR] [--cache DIR]`:
+//! [--replicas R] [--restraint on|off|both] [the options of calib sim vfunnel|lbox] [--out DIR] [--cache DIR]`:
 //! one case at a ladder of particle spacings, its quantities of interest, their observed order
 //! and Richardson estimate (see [`crate::converge`]).
 
@@ -29,6 +29,11 @@ pub struct ConvergeArgs {
     /// Study file: the case to run, 0-based in expansion order (needed with several).
     #[arg(long)]
     pub case: Option<usize>,
+    /// Replicas of every run (seeded jitters of 1e-3 dx, as ensembles use): each QoI is
+    /// their mean, with its spread, and spacings whose means differ by less than the 95 %
+    /// half width of a mean count as within noise (default 1: single runs).
+    #[arg(long, default_value_t = 1)]
+    pub replicas: u32,
     /// Output folder (default results/converge-NAME).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -65,6 +70,7 @@ fn job_from_args(a: &ConvergeArgs) -> anyhow::Result<(ConvergeJob, PathBuf)> {
         }
     };
     job.ladder_m = ladder;
+    job.replicas = a.replicas;
     if times.is_some() {
         job.times_s = times;
     }
@@ -86,14 +92,16 @@ pub fn run(a: ConvergeArgs) -> anyhow::Result<ExitCode> {
             total,
             dx_m,
             restraint,
+            replica,
             span_s,
         } => {
             pb.set_length((span_s * 1000.0).max(1.0) as u64);
             pb.set_position(0);
             pb.set_message(format!(
-                "run {}/{total}: dx = {dx_m} m, restraint {}",
+                "run {}/{total}: dx = {dx_m} m, restraint {}{}",
                 index + 1,
-                if restraint { "on" } else { "off" }
+                if restraint { "on" } else { "off" },
+                converge::replica_text(replica)
             ));
         }
         Event::Step { time_s } => pb.set_position((time_s * 1000.0) as u64),

@@ -23,6 +23,9 @@ pub struct ConvergeJob {
     /// QoI times, s after the gate opens (default every [`super::EVERY_S`] to the shortest run's
     /// end).
     pub times_s: Option<Vec<Real>>,
+    /// Replicas of every run (`ConcreteCase::replica`: 0 the case itself, r >= 1 its seeded
+    /// jitter); the QoIs are their means (see [`super::DxValue`]). Default 1.
+    pub replicas: u32,
     pub cache_dir: PathBuf,
 }
 
@@ -105,6 +108,7 @@ impl ConvergeJob {
             restraint,
             ladder_m: LADDER_M.to_vec(),
             times_s: None,
+            replicas: 1,
             cache_dir: cache_dir.into(),
         }
     }
@@ -140,14 +144,17 @@ impl ConvergeJob {
         l
     }
 
-    /// The runs in run order: coarsest spacing first, b before nb.
-    pub fn cases(&self) -> Vec<ConcreteCase> {
+    /// The runs in run order with their replica: coarsest spacing first, then replica 0, 1,
+    /// ..., b before nb.
+    pub fn cases(&self) -> Vec<(u32, ConcreteCase)> {
         let mut out = Vec::new();
         for dx in self.spacings() {
-            for &r in self.restraint.runs() {
-                let mut c = self.case.with_restraint(r);
-                c.dx_m = dx;
-                out.push(c);
+            for k in 0..self.replicas.max(1) {
+                for &r in self.restraint.runs() {
+                    let mut c = self.case.with_restraint(r).replica(k);
+                    c.dx_m = dx;
+                    out.push((k, c));
+                }
             }
         }
         out
@@ -159,7 +166,12 @@ impl ConvergeJob {
         if let Some(t) = &self.times_s {
             check_times(t).map_err(|e| ConvergeError::BadJob(format!("times: {e}")))?;
         }
-        for c in self.cases() {
+        if self.replicas == 0 {
+            return Err(ConvergeError::BadJob(
+                "replicas: 0; expected at least 1 (1: single runs)".into(),
+            ));
+        }
+        for (_, c) in self.cases() {
             c.scene()?;
         }
         Ok(())

@@ -81,6 +81,8 @@ pub enum Event {
         total: usize,
         dx_m: Real,
         restraint: bool,
+        /// The replica (0: the case itself).
+        replica: u32,
         /// Simulated time to the end, s.
         span_s: Real,
     },
@@ -104,6 +106,9 @@ pub enum RunStatus {
 pub struct RunRecord {
     pub dx_m: Real,
     pub restraint: bool,
+    /// The replica ([`ConcreteCase::replica`]; 0, the case itself, is not written).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub replica: u32,
     /// The cache key ([`ConcreteCase::key`]).
     pub key: String,
     pub status: RunStatus,
@@ -120,14 +125,19 @@ pub struct RunRecord {
     pub message: Option<String>,
 }
 
+fn is_zero(r: &u32) -> bool {
+    *r == 0
+}
+
 impl RunRecord {
     /// The line of run `index` (0-based) when it is done: spacing, restraint, how it was got.
     pub fn line(&self, index: usize) -> String {
         format!(
-            "run {}: dx = {} m, restraint {}: {} ({:.1} s{})",
+            "run {}: dx = {} m, restraint {}{}: {} ({:.1} s{})",
             index + 1,
             self.dx_m,
             if self.restraint { "on" } else { "off" },
+            replica_text(self.replica),
             match self.status {
                 RunStatus::Computed => "simulated",
                 RunStatus::Cached => "from the cache",
@@ -142,19 +152,72 @@ impl RunRecord {
     /// The line of a diverged run: spacing, restraint and the divergence.
     pub fn divergence_line(&self) -> String {
         format!(
-            "dx = {} m, restraint {}: {}",
+            "dx = {} m, restraint {}{}: {}",
             self.dx_m,
             if self.restraint { "on" } else { "off" },
+            replica_text(self.replica),
             self.message.as_deref().unwrap_or("diverged")
         )
     }
 }
 
+/// ", replica R" for a replica other than 0.
+pub fn replica_text(r: u32) -> String {
+    if r == 0 {
+        String::new()
+    } else {
+        format!(", replica {r}")
+    }
+}
+
 /// One QoI's value at one spacing (None: the run diverged or the quantity does not exist).
+/// With replicas ([`ConvergeJob::replicas`] > 1) the value is their mean, given only where
+/// every replica has the quantity (a funnel that did not empty in one replica has no mean
+/// outflow time: the mean of the others would be biased early), and `ensemble` holds each
+/// replica's value and their spread.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct DxValue {
     pub dx_m: Real,
     pub value: Option<Real>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ensemble: Option<EnsembleValue>,
+}
+
+/// A QoI over the replicas at one spacing.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct EnsembleValue {
+    /// Replica r's value, r = 0, 1, ... (None: diverged, or no such quantity).
+    pub replicas: Vec<Option<Real>>,
+    /// Sample standard deviation of the replicas that have the value (None below two).
+    pub sd: Option<Real>,
+    /// Half width of the 95 % confidence interval of their mean, t_{0.975, n-1} sd / sqrt(n)
+    /// ([`crate::concrete::ensemble::Band`]; None below two).
+    pub half_width_95: Option<Real>,
+}
+
+impl DxValue {
+    /// The value at `dx_m` of the replicas' values `v` (one: that run's).
+    pub fn of(dx_m: Real, v: &[Option<Real>]) -> DxValue {
+        if v.len() <= 1 {
+            return DxValue {
+                dx_m,
+                value: v.first().copied().flatten(),
+                ensemble: None,
+            };
+        }
+        let have: Vec<Real> = v.iter().flatten().copied().collect();
+        let band = crate::concrete::ensemble::Band::of(&have);
+        let two = have.len() >= 2;
+        DxValue {
+            dx_m,
+            value: (have.len() == v.len()).then_some(band.mean),
+            ensemble: Some(EnsembleValue {
+                replicas: v.to_vec(),
+                sd: two.then_some(band.sd),
+                half_width_95: two.then_some(band.hi - band.mean),
+            }),
+        }
+    }
 }
 
 /// One quantity of interest over the ladder.
@@ -183,6 +246,19 @@ pub struct Provenance {
     pub cache_dir: String,
 }
 
+fn one() -> u32 {
+    1
+}
+
+/// One run's result as the ladder collects them.
+pub(crate) struct RunOutcome {
+    pub dx_m: Real,
+    pub restraint: bool,
+    pub replica: u32,
+    /// None: it diverged.
+    pub outcome: Option<Outcome>,
+}
+
 /// The result of a ladder (converge.json).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ConvergeReport {
@@ -195,6 +271,9 @@ pub struct ConvergeReport {
     pub ladder_m: Vec<Real>,
     /// The QoI times, s.
     pub times_s: Vec<Real>,
+    /// Replicas per spacing and restraint (1: single runs; ladders before stop 28 have none).
+    #[serde(default = "one")]
+    pub replicas: u32,
     /// The case at the finest spacing (restraint of the first run).
     pub case: ConcreteCase,
     pub qois: Vec<QoiResult>,
@@ -230,7 +309,10 @@ pub fn rules() -> String {
          most the noise level max(floor, {rel:e} x max|value|); floors: one particle's mass \
          (masses) or one particle (counts) at the coarsest spacing, none for times and \
          fronts; then the finest value +- {sf} x noise. Spread: (max - min) / (2 |mid|). \
-         L-box counts are scaled to the paper's {n} particles.",
+         L-box counts are scaled to the paper's {n} particles. With replicas (seeded jitters \
+         of the initial positions) each value is the replicas' mean, given where every \
+         replica has the quantity, and the noise level is at least the largest 95 % half \
+         width of those means, t(0.975, R-1) sd / sqrt(R).",
         sf = gci::SAFETY_FACTOR,
         lo = gci::ORDER_RANGE.0,
         hi = gci::ORDER_RANGE.1,
@@ -249,23 +331,30 @@ pub fn run(
     let cache = SimCache::new(&job.cache_dir);
     let cases = job.cases();
     let total = cases.len();
-    let mut outcomes: Vec<(Real, bool, Option<Outcome>)> = Vec::with_capacity(total);
+    let mut outcomes: Vec<RunOutcome> = Vec::with_capacity(total);
     let mut runs = Vec::with_capacity(total);
-    for (index, case) in cases.iter().enumerate() {
+    for (index, (replica, case)) in cases.iter().enumerate() {
         on_event(Event::Start {
             index,
             total,
             dx_m: case.dx_m,
             restraint: case.restraint,
+            replica: *replica,
             span_s: case.test.end_time_s(),
         });
-        let (record, outcome) = run_case(case, &cache, on_event)?;
+        let (mut record, outcome) = run_case(case, &cache, on_event)?;
+        record.replica = *replica;
         on_event(Event::Done {
             index,
             record: record.clone(),
         });
         runs.push(record);
-        outcomes.push((case.dx_m, case.restraint, outcome));
+        outcomes.push(RunOutcome {
+            dx_m: case.dx_m,
+            restraint: case.restraint,
+            replica: *replica,
+            outcome,
+        });
     }
     Ok(report(job, &outcomes, runs, &cache, t0))
 }
@@ -298,6 +387,7 @@ fn run_case(
     let mut record = RunRecord {
         dx_m: case.dx_m,
         restraint: case.restraint,
+        replica: 0,
         key: case.key(),
         status: if ran {
             RunStatus::Computed
@@ -334,7 +424,7 @@ fn run_case(
 /// (or the default times), the runs and the provenance.
 fn report(
     job: &ConvergeJob,
-    outcomes: &[(Real, bool, Option<Outcome>)],
+    outcomes: &[RunOutcome],
     runs: Vec<RunRecord>,
     cache: &SimCache,
     t0: Instant,
@@ -342,17 +432,21 @@ fn report(
     let spacings = job.spacings();
     let times = match &job.times_s {
         Some(t) => t.clone(),
-        None => default_times(outcomes.iter().filter_map(|o| o.2.as_ref())),
+        None => default_times(outcomes.iter().filter_map(|o| o.outcome.as_ref())),
     };
-    let rungs: Vec<Rung> = spacings
-        .iter()
-        .map(|&dx| Rung {
-            dx_m: dx,
-            b: find(outcomes, dx, true),
-            nb: find(outcomes, dx, false),
+    let replicas: Vec<Vec<Rung>> = (0..job.replicas.max(1))
+        .map(|r| {
+            spacings
+                .iter()
+                .map(|&dx| Rung {
+                    dx_m: dx,
+                    b: find(outcomes, dx, true, r),
+                    nb: find(outcomes, dx, false, r),
+                })
+                .collect()
         })
         .collect();
-    let qois = quantities(job.case.test.kind(), job.restraint, &rungs, &times);
+    let qois = quantities(job.case.test.kind(), job.restraint, &replicas, &times);
     let mut finest = job.case.with_restraint(job.restraint.runs()[0]);
     finest.dx_m = *spacings.last().expect("validated: two spacings or more");
     ConvergeReport {
@@ -362,6 +456,7 @@ fn report(
         restraint: job.restraint,
         ladder_m: spacings,
         times_s: times,
+        replicas: job.replicas.max(1),
         case: finest,
         qois,
         rules: rules(),
@@ -441,7 +536,7 @@ mod tests {
         // N_pass = 10 % of the particles per second at every spacing: scaled, the same value
         let (o1, o2) = (outcome("lbox", 1000, 1.0), outcome("lbox", 8000, 1.0));
         let (n1, n2) = (outcome("lbox", 1000, 1.0), outcome("lbox", 8000, 1.0));
-        let rungs = [
+        let rungs = vec![
             Rung {
                 dx_m: 0.02,
                 b: Some(&o1),
@@ -453,6 +548,7 @@ mod tests {
                 nb: Some(&n2),
             },
         ];
+        let rungs = [rungs];
         let q = quantities("lbox", RestraintMode::Both, &rungs, &[1.0]);
         let ids: Vec<&str> = q.iter().map(|q| q.id.as_str()).collect();
         assert_eq!(
@@ -477,6 +573,65 @@ mod tests {
         assert!(q.iter().all(|q| !q.id.starts_with("delta_n")));
     }
 
+    /// Three replicas at two spacings: each value the replicas' mean with their sd, none where
+    /// a replica lacks the quantity, and means that differ by less than the 95 % half width of
+    /// a mean (t(0.975, 2) sd / sqrt(3)) are within noise, though 0.1 s is far above the
+    /// relative floor of single runs.
+    #[test]
+    fn replicas_give_means_and_their_scatter_sets_the_noise() {
+        let at = |scales: [Real; 3]| scales.map(|s| outcome("vfunnel", 100, s));
+        let coarse = at([1.0, 1.1, 0.9]); // outflow times 2.0, 2.2, 1.8 s
+        let mut fine = at([1.05, 1.15, 0.95]); // 2.1, 2.3, 1.9 s
+        let reps: Vec<Vec<Rung>> = (0..3)
+            .map(|r| {
+                vec![
+                    Rung {
+                        dx_m: 0.02,
+                        b: Some(&coarse[r]),
+                        nb: None,
+                    },
+                    Rung {
+                        dx_m: 0.01,
+                        b: Some(&fine[r]),
+                        nb: None,
+                    },
+                ]
+            })
+            .collect();
+        let q = quantities("vfunnel", RestraintMode::On, &reps, &[0.5]);
+        let t = &q[0];
+        assert_eq!(t.id, "b.outflow_time");
+        let (v0, v1) = (&t.values[0], &t.values[1]);
+        assert!((v0.value.unwrap() - 2.0).abs() < 1e-12 && (v1.value.unwrap() - 2.1).abs() < 1e-12);
+        let e = v0.ensemble.as_ref().unwrap();
+        assert!((e.sd.unwrap() - 0.2).abs() < 1e-12, "{e:?}");
+        let hw = crate::concrete::ensemble::t_975(2) * 0.2 / 3f64.sqrt();
+        assert!((e.half_width_95.unwrap() - hw).abs() < 1e-12);
+        assert_eq!(t.analysis.verdict, Verdict::WithinNoise);
+        assert!((t.analysis.noise - hw).abs() < 1e-9, "{}", t.analysis.noise);
+        // single runs of the same two values differ beyond the relative floor
+        let single = quantities("vfunnel", RestraintMode::On, &reps[..1], &[0.5]);
+        assert_ne!(single[0].analysis.verdict, Verdict::WithinNoise);
+        assert!(single[0].values[0].ensemble.is_none());
+        // a replica whose funnel did not empty: no mean at that spacing, the others kept
+        fine[1].outflow_time_s = None;
+        let reps: Vec<Vec<Rung>> = (0..3)
+            .map(|r| {
+                vec![Rung {
+                    dx_m: 0.01,
+                    b: Some(&fine[r]),
+                    nb: None,
+                }]
+            })
+            .collect();
+        let q = quantities("vfunnel", RestraintMode::On, &reps, &[0.5]);
+        let v = &q[0].values[0];
+        assert_eq!(v.value, None);
+        let e = v.ensemble.as_ref().unwrap();
+        assert_eq!(e.replicas, vec![Some(2.1), None, Some(1.9)]);
+        assert!((e.sd.unwrap() - 0.02f64.sqrt()).abs() < 1e-12, "{e:?}"); // of 2.1 and 1.9
+    }
+
     #[test]
     fn vfunnel_quantities_and_missing_values() {
         let (a, b, c) = (
@@ -486,7 +641,7 @@ mod tests {
         );
         let mut c_open = c.clone();
         c_open.outflow_time_s = None; // did not empty
-        let rungs = [
+        let rungs = vec![
             Rung {
                 dx_m: 0.03,
                 b: Some(&a),
@@ -503,6 +658,7 @@ mod tests {
                 nb: None,
             },
         ];
+        let rungs = [rungs];
         let q = quantities("vfunnel", RestraintMode::On, &rungs, &[0.5, 1.0]);
         let ids: Vec<&str> = q.iter().map(|q| q.id.as_str()).collect();
         assert_eq!(

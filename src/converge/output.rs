@@ -17,14 +17,33 @@ pub fn write(dir: &Path, r: &ConvergeReport) -> std::io::Result<()> {
     write_atomic(&dir.join("converge.svg"), svg(r).as_bytes())
 }
 
-/// converge.csv: one row per QoI and spacing (missing values left out).
+/// converge.csv: one row per QoI and spacing (missing values left out); with replicas the
+/// value is their mean, followed by their standard deviation and the 95 % half width of the
+/// mean.
 pub fn csv(r: &ConvergeReport) -> std::io::Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(["qoi", "unit", "dx_m", "value"])?;
+    let ens = r.replicas > 1;
+    if ens {
+        w.write_record(["qoi", "unit", "dx_m", "value", "sd", "half_width_95"])?;
+    } else {
+        w.write_record(["qoi", "unit", "dx_m", "value"])?;
+    }
+    let opt = |x: Option<f64>| x.map_or_else(String::new, |x| x.to_string());
     for q in &r.qois {
         for v in &q.values {
             if let Some(x) = v.value {
-                w.write_record([&q.id, &q.unit, &v.dx_m.to_string(), &x.to_string()])?;
+                let mut rec = vec![
+                    q.id.clone(),
+                    q.unit.clone(),
+                    v.dx_m.to_string(),
+                    x.to_string(),
+                ];
+                if ens {
+                    let e = v.ensemble.as_ref();
+                    rec.push(opt(e.and_then(|e| e.sd)));
+                    rec.push(opt(e.and_then(|e| e.half_width_95)));
+                }
+                w.write_record(&rec)?;
             }
         }
     }
@@ -69,7 +88,7 @@ pub fn table(r: &ConvergeReport) -> Vec<Vec<String>> {
         let a = &q.analysis;
         let mut row = vec![q.label.clone(), q.unit.clone()];
         for v in &q.values {
-            row.push(v.value.map_or_else(|| "-".into(), sig));
+            row.push(value_cell(v));
         }
         row.push(a.order.map_or_else(|| "-".into(), |p| format!("{p:.2}")));
         row.push(match (a.estimate, a.uncertainty) {
@@ -85,6 +104,23 @@ pub fn table(r: &ConvergeReport) -> Vec<Vec<String>> {
         rows.push(row);
     }
     rows
+}
+
+/// A value of the table: the run's; with replicas their mean and standard deviation, or
+/// how many replicas have the quantity where not all do (no mean then).
+fn value_cell(v: &super::DxValue) -> String {
+    match (&v.ensemble, v.value) {
+        (None, x) => x.map_or_else(|| "-".into(), sig),
+        (Some(e), Some(x)) => match e.sd {
+            Some(sd) => format!("{} (sd {})", sig(x), sig(sd)),
+            None => sig(x),
+        },
+        (Some(e), None) => format!(
+            "- ({} of {})",
+            e.replicas.iter().flatten().count(),
+            e.replicas.len()
+        ),
+    }
 }
 
 /// The table as Markdown.
@@ -143,7 +179,7 @@ pub fn text_table(r: &ConvergeReport) -> String {
 pub fn markdown(r: &ConvergeReport) -> String {
     let p = &r.provenance;
     let mut s = format!(
-        "# calib converge {}\n\n{} ({}), restraint {}, spacings {} mm; calib {} (commit {}), \
+        "# calib converge {}\n\n{} ({}), restraint {}, spacings {} mm{}; calib {} (commit {}), \
          {}, {} on {} threads, {:.1} s wall ({} simulations run, {} from the cache).\n\n",
         r.name,
         r.test,
@@ -158,6 +194,14 @@ pub fn markdown(r: &ConvergeReport) -> String {
             .map(|&d| mm(d))
             .collect::<Vec<_>>()
             .join(" / "),
+        if r.replicas > 1 {
+            format!(
+                ", {} replicas each (values: their mean, with their standard deviation)",
+                r.replicas
+            )
+        } else {
+            String::new()
+        },
         p.made.calib_version,
         p.made.git_commit,
         p.made.date_utc,
@@ -168,12 +212,13 @@ pub fn markdown(r: &ConvergeReport) -> String {
         p.simulations_cached
     );
     s += &markdown_table(r);
-    s += &format!("\n{}\n\n## Runs\n\n| dx [mm] | restraint | status | particles | steps | stop | simulation wall [s] |\n|---|---|---|---|---|---|---|\n", r.rules);
+    s += &format!("\n{}\n\n## Runs\n\n| dx [mm] | restraint | replica | status | particles | steps | stop | simulation wall [s] |\n|---|---|---|---|---|---|---|---|\n", r.rules);
     for run in &r.runs {
         s += &format!(
-            "| {} | {} | {:?} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {:?} | {} | {} | {} | {} |\n",
             mm(run.dx_m),
             if run.restraint { "on" } else { "off" },
+            run.replica,
             run.status,
             run.fluid_particles
                 .map_or_else(|| "-".into(), |n| n.to_string()),
@@ -248,9 +293,16 @@ fn panel<'b>(
     let band = a.estimate.zip(a.uncertainty);
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
-    for &(_, y) in &pts {
-        lo = lo.min(y);
-        hi = hi.max(y);
+    for v in &q.values {
+        if let Some(y) = v.value {
+            let hw = v
+                .ensemble
+                .as_ref()
+                .and_then(|e| e.half_width_95)
+                .unwrap_or(0.0);
+            lo = lo.min(y - hw);
+            hi = hi.max(y + hw);
+        }
     }
     if let Some((e, u)) = band {
         lo = lo.min(e - u);
@@ -304,6 +356,16 @@ fn panel<'b>(
             chart.draw_series(DashedLineSeries::new(curve, 4, 3, EST.stroke_width(1)))?;
         }
     }
+    // with replicas: the 95 % interval of each mean
+    let bars = q.values.iter().filter_map(|v| {
+        let hw = v.ensemble.as_ref()?.half_width_95?;
+        let (x, y) = (v.dx_m * 1000.0, v.value?);
+        Some(PathElement::new(
+            vec![(x, y - hw), (x, y + hw)],
+            DOT.stroke_width(1),
+        ))
+    });
+    chart.draw_series(bars)?;
     chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, DOT.filled())))?;
     Ok(())
 }

@@ -4,14 +4,15 @@
 use super::*;
 
 pub(super) fn find(
-    outcomes: &[(Real, bool, Option<Outcome>)],
+    outcomes: &[RunOutcome],
     dx: Real,
     restraint: bool,
+    replica: u32,
 ) -> Option<&Outcome> {
     outcomes
         .iter()
-        .find(|o| o.0 == dx && o.1 == restraint)
-        .and_then(|o| o.2.as_ref())
+        .find(|o| o.dx_m == dx && o.restraint == restraint && o.replica == replica)
+        .and_then(|o| o.outcome.as_ref())
 }
 
 /// The mass of one particle, kg.
@@ -78,51 +79,75 @@ pub(super) fn count_scale(o: &Outcome) -> Real {
     PAPER_LBOX_PARTICLES / o.fluid_particles.max(1) as Real
 }
 
-/// The QoIs of `test` over `rungs` (coarsest first), analysed.
+/// The QoIs of `test` over the rungs of each replica (`replicas[r]`: replica r's rungs,
+/// coarsest first, every replica on the same spacings), analysed. With one replica each value
+/// is that run's; with several, the replicas' mean where every replica has the quantity (see
+/// [`DxValue`]), and the noise level of the analysis is at least the largest 95 % half width
+/// of those means: spacings whose means differ by less cannot be told apart.
 pub fn quantities(
     test: &str,
     restraint: RestraintMode,
-    rungs: &[Rung<'_>],
+    replicas: &[Vec<Rung<'_>>],
     times_s: &[Real],
 ) -> Vec<QoiResult> {
-    // noise floors from the coarsest spacing that has a run
-    let coarsest = rungs
-        .iter()
+    // noise floors from the coarsest spacing that has a run (of replica 0)
+    let coarsest = replicas
+        .first()
+        .into_iter()
+        .flatten()
         .find_map(|r| r.b.or(r.nb))
         .map(|o| (particle_mass(o), count_scale(o)));
     let (mass_floor, count_floor) = coarsest.unwrap_or((0.0, 0.0));
     if test == "vfunnel" {
-        vfunnel_quantities(restraint, rungs, times_s, mass_floor)
+        vfunnel_quantities(restraint, replicas, times_s, mass_floor)
     } else {
-        lbox_quantities(restraint, rungs, times_s, count_floor)
+        lbox_quantities(restraint, replicas, times_s, count_floor)
     }
 }
 
-/// One QoI: its value `f` at each rung (None where not finite), analysed with noise `floor`.
+/// One QoI: its value `f` at each rung of each replica (None where not finite), combined over
+/// the replicas ([`DxValue::of`]) and analysed with noise `floor`, raised to the largest 95 %
+/// half width of the means where there are replicas.
 fn qoi(
-    rungs: &[Rung<'_>],
+    replicas: &[Vec<Rung<'_>>],
     id: String,
     label: String,
     unit: &str,
     floor: Real,
     f: &dyn Fn(&Rung<'_>) -> Option<Real>,
 ) -> QoiResult {
-    let values: Vec<DxValue> = rungs
+    let per: Vec<Vec<Option<Real>>> = replicas
         .iter()
-        .map(|r| DxValue {
-            dx_m: r.dx_m,
-            value: f(r).filter(|v| v.is_finite()),
+        .map(|rungs| {
+            rungs
+                .iter()
+                .map(|r| f(r).filter(|v| v.is_finite()))
+                .collect()
+        })
+        .collect();
+    let values: Vec<DxValue> = replicas
+        .first()
+        .map_or(&[][..], |r| &r[..])
+        .iter()
+        .enumerate()
+        .map(|(j, r)| {
+            let v: Vec<Option<Real>> = per.iter().map(|p| p.get(j).copied().flatten()).collect();
+            DxValue::of(r.dx_m, &v)
         })
         .collect();
     let pts: Vec<(Real, Real)> = values
         .iter()
         .filter_map(|v| v.value.map(|x| (v.dx_m, x)))
         .collect();
+    let scatter = values
+        .iter()
+        .filter_map(|v| v.ensemble.as_ref().and_then(|e| e.half_width_95))
+        .fold(0.0, Real::max);
     QoiResult {
         id,
         label,
         unit: unit.into(),
-        analysis: analyse(&pts, floor),
+        analysis: analyse(&pts, floor.max(scatter)),
         values,
     }
 }
@@ -131,7 +156,7 @@ fn qoi(
 /// each time.
 fn vfunnel_quantities(
     restraint: RestraintMode,
-    rungs: &[Rung<'_>],
+    rungs: &[Vec<Rung<'_>>],
     times_s: &[Real],
     mass_floor: Real,
 ) -> Vec<QoiResult> {
@@ -175,7 +200,7 @@ fn vfunnel_quantities(
 /// each run at each time.
 fn lbox_quantities(
     restraint: RestraintMode,
-    rungs: &[Rung<'_>],
+    rungs: &[Vec<Rung<'_>>],
     times_s: &[Real],
     count_floor: Real,
 ) -> Vec<QoiResult> {

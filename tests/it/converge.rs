@@ -106,6 +106,57 @@ fn tiny_vfunnel_ladder_writes_its_files_and_reruns_nothing() {
     );
 }
 
+/// `--replicas 2`: every spacing runs replica 0 (the case itself, the same cache entry as a
+/// single-run ladder's) and replica 1 (its seeded jitter, another key); each value is their
+/// mean with both replicas' values beside it, and the csv and table say so.
+#[test]
+fn a_ladder_of_replicas_gives_means_with_their_scatter() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, cache) = (dir.path().join("out"), dir.path().join("cache"));
+    let code = converge(&out, &cache, &["--ladder", "0.03,0.025", "--replicas", "2"])
+        .expect("converge runs");
+    assert_eq!(code, ExitCode::SUCCESS);
+    let r = read(&out);
+    assert_eq!(r.replicas, 2);
+    assert_eq!(r.provenance.simulations_run, 4);
+    let runs: Vec<(f64, u32)> = r.runs.iter().map(|x| (x.dx_m, x.replica)).collect();
+    assert_eq!(runs, [(0.03, 0), (0.03, 1), (0.025, 0), (0.025, 1)]);
+    assert_ne!(r.runs[0].key, r.runs[1].key, "a replica is another case");
+    for q in &r.qois {
+        for v in &q.values {
+            let e = v.ensemble.as_ref().expect("an ensemble value");
+            assert_eq!(e.replicas.len(), 2, "{}", q.id);
+            if let (Some(a), Some(b)) = (e.replicas[0], e.replicas[1]) {
+                assert_eq!(v.value, Some(0.5 * (a + b)), "{}", q.id);
+                assert!(e.sd.is_some() && e.half_width_95.is_some(), "{}", q.id);
+            } else {
+                assert_eq!(v.value, None, "{}: a mean needs every replica", q.id);
+            }
+        }
+    }
+    let mut rd = csv::Reader::from_path(out.join("converge.csv")).unwrap();
+    assert_eq!(
+        rd.headers().unwrap(),
+        vec!["qoi", "unit", "dx_m", "value", "sd", "half_width_95"]
+    );
+    let md = std::fs::read_to_string(out.join("converge.md")).unwrap();
+    assert!(
+        md.contains("2 replicas each") && md.contains("(sd "),
+        "{md}"
+    );
+    // replica 0 is the single-run ladder's case: that ladder finds it in the cache
+    let single = dir.path().join("single");
+    let code = converge(&single, &cache, &["--ladder", "0.03,0.025"]).expect("converge runs");
+    assert_eq!(code, ExitCode::SUCCESS);
+    let s = read(&single);
+    assert_eq!(s.provenance.simulations_run, 0);
+    assert_eq!(s.runs[0].key, r.runs[0].key);
+    assert!(s
+        .qois
+        .iter()
+        .all(|q| q.values.iter().all(|v| v.ensemble.is_none())));
+}
+
 #[test]
 fn bad_ladders_and_mixes_are_exit_code_2_naming_the_option() {
     let dir = tempfile::tempdir().unwrap();
@@ -118,6 +169,7 @@ fn bad_ladders_and_mixes_are_exit_code_2_naming_the_option() {
         (&["--ladder", "0.03"][..], "--ladder"),
         (&["--times", "0.5,0.5"][..], "--times"),
         (&["--mix", "nosuch"][..], "nosuch"),
+        (&["--replicas", "0"][..], "replicas"),
     ] {
         let e = converge(&out, &cache, extra).expect_err("bad input is an error");
         assert_eq!(
