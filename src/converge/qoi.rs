@@ -156,7 +156,7 @@ fn qoi(
 /// each time.
 fn vfunnel_quantities(
     restraint: RestraintMode,
-    rungs: &[Vec<Rung<'_>>],
+    replicas: &[Vec<Rung<'_>>],
     times_s: &[Real],
     mass_floor: Real,
 ) -> Vec<QoiResult> {
@@ -164,7 +164,7 @@ fn vfunnel_quantities(
     for (k, &r) in restraint.runs().iter().enumerate() {
         let tag = if r { "b" } else { "nb" };
         out.push(qoi(
-            rungs,
+            replicas,
             format!("{tag}.outflow_time"),
             format!("outflow time ({tag})"),
             "s",
@@ -174,7 +174,7 @@ fn vfunnel_quantities(
         if k == 0 {
             // the same material at both restraint settings
             out.push(qoi(
-                rungs,
+                replicas,
                 "fill_mass".into(),
                 "fill mass".into(),
                 "kg",
@@ -184,7 +184,7 @@ fn vfunnel_quantities(
         }
         for &t in times_s {
             out.push(qoi(
-                rungs,
+                replicas,
                 format!("{tag}.mass_at_{}s", t_text(t)),
                 format!("outflow mass at {} s ({tag})", t_text(t)),
                 "kg",
@@ -200,7 +200,7 @@ fn vfunnel_quantities(
 /// each run at each time.
 fn lbox_quantities(
     restraint: RestraintMode,
-    rungs: &[Vec<Rung<'_>>],
+    replicas: &[Vec<Rung<'_>>],
     times_s: &[Real],
     count_floor: Real,
 ) -> Vec<QoiResult> {
@@ -210,7 +210,7 @@ fn lbox_quantities(
         let tag = if r { "b" } else { "nb" };
         for &t in times_s {
             out.push(qoi(
-                rungs,
+                replicas,
                 format!("{tag}.n_pass_at_{}s", t_text(t)),
                 format!("N_pass at {} s ({tag}, per 12,980)", t_text(t)),
                 "particles",
@@ -222,7 +222,7 @@ fn lbox_quantities(
     if restraint == RestraintMode::Both {
         for &t in times_s {
             out.push(qoi(
-                rungs,
+                replicas,
                 format!("delta_n_at_{}s", t_text(t)),
                 format!("Delta N at {} s (per 12,980)", t_text(t)),
                 "particles",
@@ -238,7 +238,7 @@ fn lbox_quantities(
         let tag = if r { "b" } else { "nb" };
         for &t in times_s {
             out.push(qoi(
-                rungs,
+                replicas,
                 format!("{tag}.front_at_{}s", t_text(t)),
                 format!("flow front at {} s ({tag})", t_text(t)),
                 "m",
