@@ -6,6 +6,7 @@
 use super::pipeline::{Profile, ReportError};
 use super::{DSigmaFit, FitSummary, VfunnelRun, VfunnelSeries};
 use crate::calibrate::cache::Run;
+use crate::calibrate::multilevel::coords_of;
 use crate::calibrate::objective::case_at;
 use crate::calibrate::{self, FitJob, Method, Series, SimCache};
 use crate::concrete::{ConcreteCase, MixBook};
@@ -74,7 +75,7 @@ pub(super) fn fit_stage(
             se_pa: ml.d_sigma_se_pa,
             resolution_pa: ml.d_sigma_resolution_pa,
             strain_limit: ml.strain_limit,
-            table_d_sigma_pa: ml.strain_limit * tb - ml.strain_limit.powi(2) * ta,
+            table_d_sigma_pa: coords_of([ta, tb], ml.strain_limit).0,
             levels: ml.levels.iter().map(|l| l.name.clone()).collect(),
             level_points: ml.levels.iter().map(|l| l.points.len()).collect(),
         }),
