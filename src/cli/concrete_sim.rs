@@ -87,6 +87,15 @@ pub struct ConcreteArgs {
     /// leaves out the jet below the door).
     #[arg(long)]
     pub cfl_outlet_margin: Option<f64>,
+    /// The largest viscous number dt mu_ref / (rho0 dx^2) a step may have, mu_ref from
+    /// --viscous-reference (default: no limit; `[solver] max_viscous_number`): a step cap
+    /// that falls as dx^2 along a ladder.
+    #[arg(long)]
+    pub max_viscous_number: Option<f64>,
+    /// The reference viscosity mu_ref of --max-viscous-number, Pa s
+    /// (`[solver] viscous_reference_pa_s`).
+    #[arg(long)]
+    pub viscous_reference: Option<f64>,
     /// The last one or two steps before each output share what is left (the rule before stop
     /// 24) instead of equal steps over the interval (`[solver] even_output_steps = false`).
     #[arg(long)]
@@ -118,6 +127,8 @@ impl ConcreteArgs {
             rheology_pressure_smoothing: self.rheology_pressure_smoothing,
             max_dt_growth: self.max_dt_growth,
             cfl_outlet_margin: self.cfl_outlet_margin,
+            max_viscous_number: self.max_viscous_number,
+            viscous_reference: self.viscous_reference,
             uneven_output_steps: self.uneven_output_steps,
         }
     }

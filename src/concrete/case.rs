@@ -155,6 +155,13 @@ pub struct ConcreteCase {
     /// (`sph::setup::SolverParams::cfl_outlet_margin_m`); absent from the JSON when unset.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cfl_outlet_margin_m: Option<Real>,
+    /// The largest viscous number of a step (`sph::setup::SolverParams::max_viscous_number`);
+    /// absent from the JSON (and so from the case key) when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_viscous_number: Option<Real>,
+    /// Its reference viscosity, Pa s (`[solver] viscous_reference_pa_s`); absent when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscous_reference_pa_s: Option<Real>,
     /// Equal steps to each output time (`sph::setup::SolverParams::even_output_steps`,
     /// default true); absent from the JSON (and so from the case key) when not set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -359,6 +366,8 @@ impl ConcreteCase {
             rheology_pressure_smoothing: None,
             max_dt_growth: None,
             cfl_outlet_margin_m: None,
+            max_viscous_number: None,
+            viscous_reference_pa_s: None,
             even_output_steps: None,
         }
     }
@@ -421,6 +430,10 @@ impl ConcreteCase {
             .or(s.solver.rheology_pressure_smoothing);
         s.solver.max_dt_growth = self.max_dt_growth.or(s.solver.max_dt_growth);
         s.solver.cfl_outlet_margin_m = self.cfl_outlet_margin_m.or(s.solver.cfl_outlet_margin_m);
+        s.solver.max_viscous_number = self.max_viscous_number.or(s.solver.max_viscous_number);
+        s.solver.viscous_reference_pa_s = self
+            .viscous_reference_pa_s
+            .or(s.solver.viscous_reference_pa_s);
         s.solver.even_output_steps = self.even_output_steps.or(s.solver.even_output_steps);
         s.fluid.jitter = self.jitter;
         s.validate().map_err(CaseError::from)?;

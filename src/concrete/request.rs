@@ -58,6 +58,10 @@ pub struct CaseRequest {
     pub max_dt_growth: Option<Real>,
     /// Particles within this distance (m) upstream of an outlet do not count for the CFL.
     pub cfl_outlet_margin: Option<Real>,
+    /// The largest viscous number dt mu_ref / (rho0 dx^2) of a step (default: no limit).
+    pub max_viscous_number: Option<Real>,
+    /// Its reference viscosity mu_ref, Pa s (with `max_viscous_number`).
+    pub viscous_reference: Option<Real>,
     /// The last one or two steps before an output share the rest (stops 1-23) instead of
     /// equal steps over the interval.
     pub uneven_output_steps: bool,
@@ -247,6 +251,25 @@ impl CaseRequest {
             }
         }
         case.cfl_outlet_margin_m = self.cfl_outlet_margin;
+        for (flag, v) in [
+            ("--max-viscous-number", self.max_viscous_number),
+            ("--viscous-reference", self.viscous_reference),
+        ] {
+            if let Some(d) = v {
+                if !(d > 0.0 && d.is_finite()) {
+                    return Err(bad(format!("{flag} = {d}: expected a finite number > 0")));
+                }
+            }
+        }
+        if self.max_viscous_number.is_some() != self.viscous_reference.is_some() {
+            return Err(bad(
+                "--max-viscous-number and --viscous-reference go together (the number dt mu / \
+                 (rho dx^2) at the viscosity mu, Pa s)"
+                    .to_string(),
+            ));
+        }
+        case.max_viscous_number = self.max_viscous_number;
+        case.viscous_reference_pa_s = self.viscous_reference;
         if self.uneven_output_steps {
             case.even_output_steps = Some(false);
         }

@@ -505,6 +505,24 @@ max_m = [0.1, 0.1, 0.2]
     }
 
     #[test]
+    fn the_viscous_number_needs_its_reference_viscosity() {
+        let e = err(&column("[solver]\nmax_viscous_number = 7.0"));
+        assert!(e.contains("solver.max_viscous_number"), "{e}");
+        assert!(e.contains("viscous_reference_pa_s"), "{e}");
+        let e = err(&column("[solver]\nviscous_reference_pa_s = 3000.0"));
+        assert!(e.contains("solver.viscous_reference_pa_s"), "{e}");
+        let e = err(&column(
+            "[solver]\nmax_viscous_number = 0.0\nviscous_reference_pa_s = 3000.0",
+        ));
+        assert!(e.contains("solver.max_viscous_number"), "{e}");
+        let w = build(&column(
+            "[solver]\nmax_viscous_number = 7.0\nviscous_reference_pa_s = 3000.0",
+        ));
+        assert_eq!(w.params.max_viscous_number, Some((7.0, 3000.0)));
+        assert_eq!(build(&column("")).params.max_viscous_number, None);
+    }
+
+    #[test]
     fn solver_keys_follow_the_integrator() {
         let e = err(&column("[solver]\nsound_speed_m_s = 30.0"));
         assert!(

@@ -285,6 +285,14 @@ pub struct SolverSpec {
     /// limit (default: none; see `sph::setup::SolverParams::cfl_outlet_margin_m`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cfl_outlet_margin_m: Option<Real>,
+    /// The largest viscous number dt mu_ref / (rho0 dx^2) of a step, > 0, with
+    /// `viscous_reference_pa_s` = mu_ref (default: no limit; see
+    /// `sph::setup::SolverParams::max_viscous_number`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_viscous_number: Option<Real>,
+    /// The reference viscosity mu_ref of `max_viscous_number`, Pa s (> 0; both or neither).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscous_reference_pa_s: Option<Real>,
     /// Equal steps to each output time (default true; false: the last one or two steps share
     /// the rest, stops 1-23; see `sph::setup::SolverParams::even_output_steps`).
     #[serde(default, skip_serializing_if = "Option::is_none")]

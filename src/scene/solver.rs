@@ -125,6 +125,10 @@ impl SceneSpec {
                 .unwrap_or(d.rheology_pressure_smoothing),
             max_dt_growth: s.max_dt_growth.unwrap_or(d.max_dt_growth),
             cfl_outlet_margin_m: s.cfl_outlet_margin_m.or(d.cfl_outlet_margin_m),
+            max_viscous_number: match (s.max_viscous_number, s.viscous_reference_pa_s) {
+                (Some(n), Some(mu)) => Some((n, mu)),
+                _ => d.max_viscous_number,
+            },
             even_output_steps: s.even_output_steps.unwrap_or(d.even_output_steps),
         })
     }

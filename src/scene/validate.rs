@@ -237,6 +237,25 @@ impl SceneSpec {
             }
         }
         c.opt_positive("solver.min_dt_s", s.min_dt_s)?;
+        c.opt_positive("solver.max_viscous_number", s.max_viscous_number)?;
+        c.opt_positive("solver.viscous_reference_pa_s", s.viscous_reference_pa_s)?;
+        match (s.max_viscous_number, s.viscous_reference_pa_s) {
+            (Some(n), None) => {
+                return Err(c.r.value(
+                    "solver.max_viscous_number",
+                    n,
+                    "viscous_reference_pa_s as well (the viscosity the number is taken at)",
+                ))
+            }
+            (None, Some(mu)) => {
+                return Err(c.r.value(
+                    "solver.viscous_reference_pa_s",
+                    mu,
+                    "max_viscous_number as well",
+                ))
+            }
+            _ => {}
+        }
         let defaults = crate::sph::SolverParams::default();
         let (min_dt, max_dt) = (
             s.min_dt_s.unwrap_or(defaults.min_dt_s),

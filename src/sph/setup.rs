@@ -397,6 +397,20 @@ pub struct SolverParams {
     /// the 10 mm steps are below the 5 ms cap. The jet is weighed, not modelled: an option
     /// to measure, an assumption of calib's, not the paper's.
     pub cfl_outlet_margin_m: Option<Real>,
+    /// (D, mu_ref): every step at most D rho0 dx^2 / mu_ref, i.e. a viscous number
+    /// dt mu_ref / (rho0 dx^2) of at most D (None, the default: no such limit). The split of
+    /// the implicit viscosity from the pressure solves (pressure first, or the lagged split)
+    /// carries an error that grows with that number (stop 29): a 3000 Pa s fluid leaving the
+    /// V-funnel at 15 mm, free-slip walls, has 12.07 / 10.64 / 10.53 kg out at 6 s with 2.5 /
+    /// 1.25 / 0.625 ms (D = 14.5 / 7.2 / 3.6), and series 1's VGM (median apparent viscosity
+    /// 2000-3500 Pa s) empties at 7.11 / 7.80 / 7.80 s (stop 28's replica means). The step
+    /// that converges a run falls as dx^2, which a fixed cap cannot give along a ladder of dx.
+    /// mu_ref is a fixed value, not the field's: a limit from the particles' viscosity (its
+    /// mean or median) ran away in the VGM V-funnel, since a shorter step raises the DFSPH
+    /// pressure's drift part, the VGM's viscosity with it, and so shortens the step again,
+    /// until it fell below min_dt_s within 0.08 s of the door (series 1 and 2 at 10 mm, series
+    /// 2 at 15 mm). Which mu_ref stands for a material is an assumption of the caller's.
+    pub max_viscous_number: Option<(Real, Real)>,
     /// Land on output (and gate) times with equal steps over the whole interval to them,
     /// dt = remaining / ceil(remaining / dt_cfl) (default true), instead of the last one or
     /// two steps sharing what is left (false, stops 1-23), which cut a 5 ms step to 2.7 ms
@@ -463,6 +477,7 @@ impl Default for SolverParams {
             rheology_pressure_smoothing: false,
             max_dt_growth: DEFAULT_MAX_DT_GROWTH,
             cfl_outlet_margin_m: None,
+            max_viscous_number: None,
             even_output_steps: true,
         }
     }

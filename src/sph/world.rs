@@ -201,6 +201,16 @@ fn cfl_speed_of(v: &[Vec3], x: &[Vec3], outlets: &[HalfSpace], margin: Real) -> 
     m.max(0.0).sqrt()
 }
 
+/// The longest step with a viscous number dt mu_ref / (rho0 dx^2) of at most `d_max`
+/// ([`SolverParams::max_viscous_number`]); infinite without a viscosity to limit it.
+fn viscous_limit(d_max: Real, mu_ref: Real, rest_density: Real, dx: Real) -> Real {
+    if mu_ref > 0.0 {
+        d_max * rest_density * dx * dx / mu_ref
+    } else {
+        Real::INFINITY
+    }
+}
+
 /// The step `dt` the CFL rule and the cap allow, limited to `1 + growth` times the last step
 /// `last_dt` (none before the first): it grows slowly and shrinks at once
 /// (`SolverParams::max_dt_growth`). The limit is on the step taken, landing included: a
@@ -687,6 +697,14 @@ impl World {
         if let Some(limit) = self.pressure.max_dt(self.kernel.smoothing_length(), vmax) {
             dt = dt.min(limit);
         }
+        if let Some((d_max, mu_ref)) = self.params.max_viscous_number {
+            dt = dt.min(viscous_limit(
+                d_max,
+                mu_ref,
+                self.rest_density,
+                self.spacing,
+            ));
+        }
         dt = dt.min(self.params.max_dt_s);
         if dt < self.params.min_dt_s {
             let (v, i) = self.max_speed();
@@ -888,7 +906,25 @@ fn initial_velocities_and_mass(setup: &WorldSetup) -> Result<(Vec<Vec3>, Real), 
 
 #[cfg(test)]
 mod step_tests {
-    use super::{cfl_speed_of, grown, landed, HalfSpace, Real, Vec3};
+    use super::{cfl_speed_of, grown, landed, viscous_limit, HalfSpace, Real, Vec3};
+
+    #[test]
+    fn the_viscous_number_caps_the_step_as_dx_squared() {
+        // D = 7 at 3000 Pa s, rho0 = 2322.3 kg/m^3, dx = 15 mm:
+        // dt = 7 x 2322.3 x 0.015^2 / 3000 = 1.2192 ms (the V-funnel of stop 29)
+        let dt = viscous_limit(7.0, 3000.0, 2322.3, 0.015);
+        let want = 7.0 * 2322.3 * 0.015 * 0.015 / 3000.0;
+        assert!((dt - want).abs() < 1e-15, "{dt} vs {want}");
+        assert!((dt - 1.2192e-3).abs() < 1e-7, "{dt}");
+        // half the spacing: a quarter of the step
+        let q = viscous_limit(7.0, 3000.0, 2322.3, 0.0075);
+        assert!((q / dt - 0.25).abs() < 1e-12, "{q}");
+        assert_eq!(
+            viscous_limit(7.0, 0.0, 1000.0, 0.01),
+            Real::INFINITY,
+            "inviscid: no limit"
+        );
+    }
 
     #[test]
     fn particles_near_an_outlet_do_not_set_the_cfl_speed() {

@@ -170,6 +170,19 @@ fn bad_ladders_and_mixes_are_exit_code_2_naming_the_option() {
         (&["--times", "0.5,0.5"][..], "--times"),
         (&["--mix", "nosuch"][..], "nosuch"),
         (&["--replicas", "0"][..], "replicas"),
+        (
+            &["--max-viscous-number", "0", "--viscous-reference", "3000"][..],
+            "--max-viscous-number",
+        ),
+        (
+            &["--max-viscous-number", "inf", "--viscous-reference", "3000"][..],
+            "--max-viscous-number",
+        ),
+        (&["--max-viscous-number", "7"][..], "--viscous-reference"),
+        (
+            &["--max-viscous-number", "7", "--viscous-reference", "0"][..],
+            "--viscous-reference",
+        ),
     ] {
         let e = converge(&out, &cache, extra).expect_err("bad input is an error");
         assert_eq!(

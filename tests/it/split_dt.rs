@@ -81,3 +81,53 @@ fn lagged_pressure_with_wall_projection_converges_in_dt() {
 fn default_split_converges_in_dt() {
     converges(false, false);
 }
+
+/// `[solver] max_viscous_number` (stop 29): once the funnel's fluid has its 480 Pa s (after
+/// the settling at 100 Pa s), every step is at most D rho0 dx^2 / mu = 1 x 2322.3 x 0.02^2 /
+/// 480 = 1.935 ms, well under the 5 ms cap and the CFL step, and the steps sit at that limit.
+#[test]
+fn the_viscous_number_caps_every_step() {
+    let mut spec = scene_of(SCENE);
+    spec.solver.max_viscous_number = Some(1.0);
+    spec.solver.viscous_reference_pa_s = Some(480.0);
+    spec.end_time_s = 0.2;
+    let limit = 2322.3 * 0.02 * 0.02 / 480.0;
+    let mut w = world_of(&spec);
+    let mut dts = Vec::new();
+    w.run(
+        spec.end_time_s,
+        spec.output_interval_s,
+        &mut |_, _| {},
+        &mut |w, s| {
+            // the limit reads the last step's viscosity: from the second step after the door
+            if w.time() > 0.01 {
+                dts.push(s.dt);
+            }
+        },
+    )
+    .expect("the funnel runs");
+    let max = dts.iter().cloned().fold(0.0, Real::max);
+    let min = dts.iter().cloned().fold(Real::INFINITY, Real::min);
+    assert!(max <= limit * (1.0 + 1e-12), "{max} > {limit}");
+    assert!(
+        min > 0.9 * limit,
+        "{min}: the steps are not at the viscous limit {limit}"
+    );
+    // without the option the same run steps at up to 5 ms (the cap) after the door
+    let mut spec = scene_of(SCENE);
+    spec.end_time_s = 0.2;
+    let mut w = world_of(&spec);
+    let mut longest: Real = 0.0;
+    w.run(
+        spec.end_time_s,
+        spec.output_interval_s,
+        &mut |_, _| {},
+        &mut |w, s| {
+            if w.time() > 0.01 {
+                longest = longest.max(s.dt);
+            }
+        },
+    )
+    .expect("the funnel runs");
+    assert!(longest > 2.0 * limit, "{longest}");
+}
