@@ -409,7 +409,9 @@ pub struct SolverParams {
     /// mean or median) ran away in the VGM V-funnel, since a shorter step raises the DFSPH
     /// pressure's drift part, the VGM's viscosity with it, and so shortens the step again,
     /// until it fell below min_dt_s within 0.08 s of the door (series 1 and 2 at 10 mm, series
-    /// 2 at 15 mm). Which mu_ref stands for a material is an assumption of the caller's.
+    /// 2 at 15 mm). Which mu_ref stands for a material is an assumption of the caller's: at
+    /// D = 7 and 3000 Pa s the VGM V-funnel is still not converged in the step at 20 and 10 mm
+    /// (README, "Stop 29").
     pub max_viscous_number: Option<(Real, Real)>,
     /// Land on output (and gate) times with equal steps over the whole interval to them,
     /// dt = remaining / ceil(remaining / dt_cfl) (default true), instead of the last one or
