@@ -82,16 +82,9 @@ fn default_split_converges_in_dt() {
     converges(false, false);
 }
 
-/// `[solver] max_viscous_number` (stop 29): once the funnel's fluid has its 480 Pa s (after
-/// the settling at 100 Pa s), every step is at most D rho0 dx^2 / mu = 1 x 2322.3 x 0.02^2 /
-/// 480 = 1.935 ms, well under the 5 ms cap and the CFL step, and the steps sit at that limit.
-#[test]
-fn the_viscous_number_caps_every_step() {
-    let mut spec = scene_of(SCENE);
-    spec.solver.max_viscous_number = Some(1.0);
-    spec.solver.viscous_reference_pa_s = Some(480.0);
+/// The steps of the funnel `spec` taken after the door opens (t > 0.01 s), to 0.2 s.
+fn steps_after_the_door(mut spec: SceneSpec) -> Vec<Real> {
     spec.end_time_s = 0.2;
-    let limit = 2322.3 * 0.02 * 0.02 / 480.0;
     let mut w = world_of(&spec);
     let mut dts = Vec::new();
     w.run(
@@ -99,13 +92,25 @@ fn the_viscous_number_caps_every_step() {
         spec.output_interval_s,
         &mut |_, _| {},
         &mut |w, s| {
-            // the limit reads the last step's viscosity: from the second step after the door
             if w.time() > 0.01 {
                 dts.push(s.dt);
             }
         },
     )
     .expect("the funnel runs");
+    dts
+}
+
+/// `[solver] max_viscous_number` (stop 29): with D = 1 at the fluid's 480 Pa s every step is
+/// at most D rho0 dx^2 / mu = 1 x 2322.3 x 0.02^2 / 480 = 1.935 ms, well under the 5 ms cap
+/// and the CFL step, and the steps sit at that limit.
+#[test]
+fn the_viscous_number_caps_every_step() {
+    let mut spec = scene_of(SCENE);
+    spec.solver.max_viscous_number = Some(1.0);
+    spec.solver.viscous_reference_pa_s = Some(480.0);
+    let limit = 2322.3 * 0.02 * 0.02 / 480.0;
+    let dts = steps_after_the_door(spec);
     let max = dts.iter().cloned().fold(0.0, Real::max);
     let min = dts.iter().cloned().fold(Real::INFINITY, Real::min);
     assert!(max <= limit * (1.0 + 1e-12), "{max} > {limit}");
@@ -114,20 +119,8 @@ fn the_viscous_number_caps_every_step() {
         "{min}: the steps are not at the viscous limit {limit}"
     );
     // without the option the same run steps at up to 5 ms (the cap) after the door
-    let mut spec = scene_of(SCENE);
-    spec.end_time_s = 0.2;
-    let mut w = world_of(&spec);
-    let mut longest: Real = 0.0;
-    w.run(
-        spec.end_time_s,
-        spec.output_interval_s,
-        &mut |_, _| {},
-        &mut |w, s| {
-            if w.time() > 0.01 {
-                longest = longest.max(s.dt);
-            }
-        },
-    )
-    .expect("the funnel runs");
+    let longest = steps_after_the_door(scene_of(SCENE))
+        .into_iter()
+        .fold(0.0, Real::max);
     assert!(longest > 2.0 * limit, "{longest}");
 }
