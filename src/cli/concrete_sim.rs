@@ -96,6 +96,15 @@ pub struct ConcreteArgs {
     /// (`[solver] viscous_reference_pa_s`).
     #[arg(long)]
     pub viscous_reference: Option<f64>,
+    /// Pressure-viscosity coupling passes per step, at most (default 1; `[solver]
+    /// coupling_iterations`).
+    #[arg(long)]
+    pub coupling_iterations: Option<usize>,
+    /// The weight of the viscous (Cahouet-Chabard) term in each coupling pass's pressure
+    /// update (default 0; `[solver] coupling_viscous_weight`; 1 with --coupling-iterations 6:
+    /// the coupled split of stop 30).
+    #[arg(long)]
+    pub coupling_viscous_weight: Option<f64>,
     /// The last one or two steps before each output share what is left (the rule before stop
     /// 24) instead of equal steps over the interval (`[solver] even_output_steps = false`).
     #[arg(long)]
@@ -129,6 +138,8 @@ impl ConcreteArgs {
             cfl_outlet_margin: self.cfl_outlet_margin,
             max_viscous_number: self.max_viscous_number,
             viscous_reference: self.viscous_reference,
+            coupling_iterations: self.coupling_iterations,
+            coupling_viscous_weight: self.coupling_viscous_weight,
             uneven_output_steps: self.uneven_output_steps,
         }
     }

@@ -162,6 +162,14 @@ pub struct ConcreteCase {
     /// Its reference viscosity, Pa s (`[solver] viscous_reference_pa_s`); absent when unset.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub viscous_reference_pa_s: Option<Real>,
+    /// Pressure-viscosity coupling passes per step (`sph::setup::SolverParams::
+    /// coupling_iterations`); absent from the JSON (and so from the case key) when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling_iterations: Option<usize>,
+    /// The viscous term's weight in them (`sph::setup::DfsphParams::coupling_viscous_weight`);
+    /// absent when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling_viscous_weight: Option<Real>,
     /// Equal steps to each output time (`sph::setup::SolverParams::even_output_steps`,
     /// default true); absent from the JSON (and so from the case key) when not set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -368,6 +376,8 @@ impl ConcreteCase {
             cfl_outlet_margin_m: None,
             max_viscous_number: None,
             viscous_reference_pa_s: None,
+            coupling_iterations: None,
+            coupling_viscous_weight: None,
             even_output_steps: None,
         }
     }
@@ -434,6 +444,10 @@ impl ConcreteCase {
         s.solver.viscous_reference_pa_s = self
             .viscous_reference_pa_s
             .or(s.solver.viscous_reference_pa_s);
+        s.solver.coupling_iterations = self.coupling_iterations.or(s.solver.coupling_iterations);
+        s.solver.coupling_viscous_weight = self
+            .coupling_viscous_weight
+            .or(s.solver.coupling_viscous_weight);
         s.solver.even_output_steps = self.even_output_steps.or(s.solver.even_output_steps);
         s.fluid.jitter = self.jitter;
         s.validate().map_err(CaseError::from)?;

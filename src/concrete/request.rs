@@ -62,6 +62,10 @@ pub struct CaseRequest {
     pub max_viscous_number: Option<Real>,
     /// Its reference viscosity mu_ref, Pa s (with `max_viscous_number`).
     pub viscous_reference: Option<Real>,
+    /// Pressure-viscosity coupling passes per step (default: the solver's, 1).
+    pub coupling_iterations: Option<usize>,
+    /// The viscous term's weight in the coupling passes (default: the solver's, 0).
+    pub coupling_viscous_weight: Option<Real>,
     /// The last one or two steps before an output share the rest (stops 1-23) instead of
     /// equal steps over the interval.
     pub uneven_output_steps: bool,
@@ -270,6 +274,21 @@ impl CaseRequest {
         }
         case.max_viscous_number = self.max_viscous_number;
         case.viscous_reference_pa_s = self.viscous_reference;
+        if self.coupling_iterations == Some(0) {
+            return Err(bad(
+                "--coupling-iterations = 0: expected an integer >= 1 (1: the split alone)"
+                    .to_string(),
+            ));
+        }
+        case.coupling_iterations = self.coupling_iterations;
+        if let Some(w) = self.coupling_viscous_weight {
+            if !(w >= 0.0 && w.is_finite()) {
+                return Err(bad(format!(
+                    "--coupling-viscous-weight = {w}: expected a finite number >= 0"
+                )));
+            }
+        }
+        case.coupling_viscous_weight = self.coupling_viscous_weight;
         if self.uneven_output_steps {
             case.even_output_steps = Some(false);
         }

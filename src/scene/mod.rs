@@ -522,6 +522,28 @@ max_m = [0.1, 0.1, 0.2]
         assert_eq!(build(&column("")).params.max_viscous_number, None);
     }
 
+    /// `coupling_viscous_weight` (stop 30): read into the DFSPH parameters, not negative, and a
+    /// DFSPH key (an error under WCSPH).
+    #[test]
+    fn the_coupling_weight_is_a_non_negative_dfsph_key() {
+        let w = build(&column(
+            "[solver]\ncoupling_iterations = 3\ncoupling_viscous_weight = 1.0",
+        ));
+        match &w.params.integrator {
+            crate::sph::Integrator::Dfsph(d) => assert_eq!(d.coupling_viscous_weight, 1.0),
+            _ => panic!("not DFSPH"),
+        }
+        let e = err(&column("[solver]\ncoupling_viscous_weight = -1.0"));
+        assert!(e.contains("solver.coupling_viscous_weight"), "{e}");
+        let e = err(&column(
+            "[solver]\nintegrator = \"wcsph\"\ncoupling_viscous_weight = 1.0",
+        ));
+        assert!(
+            e.contains("solver.coupling_viscous_weight applies to integrator = \"dfsph\""),
+            "{e}"
+        );
+    }
+
     #[test]
     fn solver_keys_follow_the_integrator() {
         let e = err(&column("[solver]\nsound_speed_m_s = 30.0"));

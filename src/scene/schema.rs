@@ -333,6 +333,11 @@ pub struct SolverSpec {
     /// (default false; see `sph::setup::DfsphParams::wall_projection_span`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wall_projection_span: Option<bool>,
+    /// DFSPH, with `coupling_iterations` > 1: weight of the viscous (Cahouet-Chabard) term in
+    /// each coupling pass's pressure update (default 0; see
+    /// `sph::setup::DfsphParams::coupling_viscous_weight`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling_viscous_weight: Option<Real>,
     /// DFSPH: minimum pressure iterations (default 2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_iterations: Option<usize>,

@@ -42,6 +42,9 @@ impl SceneSpec {
                     .wall_normal_projection
                     .unwrap_or(dfsph.wall_normal_projection),
                 wall_projection_span: s.wall_projection_span.unwrap_or(dfsph.wall_projection_span),
+                coupling_viscous_weight: s
+                    .coupling_viscous_weight
+                    .unwrap_or(dfsph.coupling_viscous_weight),
                 min_iterations: s.min_iterations.unwrap_or(dfsph.min_iterations),
                 max_iterations: s.max_iterations.unwrap_or(dfsph.max_iterations),
             }),
@@ -169,6 +172,10 @@ impl SceneSpec {
                 s.divergence_tension_until_s = d.divergence_tension_until_s;
                 s.wall_normal_projection = Some(d.wall_normal_projection);
                 s.wall_projection_span = Some(d.wall_projection_span);
+                // written only when set, so resolved scenes (and the case keys read from
+                // them) of stops before the key stay as they were
+                s.coupling_viscous_weight =
+                    (d.coupling_viscous_weight != 0.0).then_some(d.coupling_viscous_weight);
                 s.min_iterations = Some(d.min_iterations);
                 s.max_iterations = Some(d.max_iterations);
             }

@@ -390,6 +390,10 @@ fn validate_pressure_solver(c: &Check, s: &SolverSpec) -> Result<(), SceneError>
         ("density_tolerance", s.density_tolerance.is_some()),
         ("divergence_tolerance", s.divergence_tolerance.is_some()),
         ("divergence_solver", s.divergence_solver.is_some()),
+        (
+            "coupling_viscous_weight",
+            s.coupling_viscous_weight.is_some(),
+        ),
         ("min_iterations", s.min_iterations.is_some()),
         ("max_iterations", s.max_iterations.is_some()),
     ];
@@ -413,6 +417,9 @@ fn validate_pressure_solver(c: &Check, s: &SolverSpec) -> Result<(), SceneError>
     }
     c.opt_positive("solver.density_tolerance", s.density_tolerance)?;
     c.opt_positive("solver.divergence_tolerance", s.divergence_tolerance)?;
+    if let Some(w) = s.coupling_viscous_weight {
+        c.non_negative("solver.coupling_viscous_weight", w)?;
+    }
     let d = crate::sph::DfsphParams::default();
     let (lo, hi) = (
         s.min_iterations.unwrap_or(d.min_iterations),

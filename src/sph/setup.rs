@@ -169,6 +169,17 @@ pub struct DfsphParams {
     /// by 5.5 % from 5 to 1.25 ms with the span, 0.6 % with the per-particle rule
     /// (tests/it/split_dt.rs). An assumption of calib's, either way.
     pub wall_projection_span: bool,
+    /// With `SolverParams::coupling_iterations` > 1: the weight w of the viscous term in each
+    /// coupling pass's pressure update, kappa += w mu_i r_i / (rho0 dt) on the density solve's
+    /// active set (r_i: the predicted density error of the velocity the viscosity left), beside
+    /// the Poisson increment. This preconditions the Schur complement of the coupled
+    /// viscosity-pressure system after Cahouet & Chabard (1988): for the unsteady Stokes
+    /// operator rho/dt - mu Laplacian, S^-1 ~ (rho/dt) (B B^T)^-1 + mu, so where the viscous
+    /// number dt mu / (rho0 dx^2) is large the local term carries the update the Poisson
+    /// increment alone cannot (its block Gauss-Seidel passes contract by only about
+    /// 1 - 1/(1 + D) per pass). Default 0 (the Poisson increment alone, stops 22-29). With the
+    /// clamp the increment keeps the total kappa >= 0. An assumption of calib's.
+    pub coupling_viscous_weight: Real,
     pub min_iterations: usize,
     pub max_iterations: usize,
 }
@@ -185,6 +196,7 @@ impl Default for DfsphParams {
             divergence_tension_until_s: None,
             wall_normal_projection: false,
             wall_projection_span: false,
+            coupling_viscous_weight: 0.0,
             min_iterations: 2,
             max_iterations: 100,
         }

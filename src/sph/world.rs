@@ -498,6 +498,10 @@ impl World {
             let st = timed(&mut c.pressure, || self.correction_solve(dt));
             pres.iterations += st.iterations;
             pres.error = st.error;
+            if st.skipped {
+                // converged: the velocity the viscosity left is within the tolerance
+                break;
+            }
             let (v, before, vb) = (&mut self.fluid.v, &self.scratch_dv, &self.scratch_vb);
             v.par_iter_mut()
                 .zip(before.par_iter().zip(vb.par_iter()))

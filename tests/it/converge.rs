@@ -183,6 +183,11 @@ fn bad_ladders_and_mixes_are_exit_code_2_naming_the_option() {
             &["--max-viscous-number", "7", "--viscous-reference", "0"][..],
             "--viscous-reference",
         ),
+        (&["--coupling-iterations", "0"][..], "--coupling-iterations"),
+        (
+            &["--coupling-viscous-weight=-1"][..],
+            "--coupling-viscous-weight",
+        ),
     ] {
         let e = converge(&out, &cache, extra).expect_err("bad input is an error");
         assert_eq!(

@@ -34,7 +34,17 @@ fn mass_out(max_dt: Real, lagged: bool, projected: bool) -> (Real, Real) {
     spec.solver.max_dt_s = Some(max_dt);
     spec.solver.lagged_pressure = Some(lagged);
     spec.solver.wall_normal_projection = Some(projected);
-    let mut w = world_of(&spec);
+    let at = mass_out_of(&spec);
+    eprintln!(
+        "dt {max_dt}, lagged {lagged}, projected {projected}: {:.2} kg at 0.5 s, {:.2} kg at 1.0 s",
+        at.0, at.1
+    );
+    at
+}
+
+/// Mass out (kg) at 0.5 and 1.0 s of the funnel `spec`.
+fn mass_out_of(spec: &SceneSpec) -> (Real, Real) {
+    let mut w = world_of(spec);
     let mut at = (Real::NAN, Real::NAN);
     w.run(
         spec.end_time_s,
@@ -50,10 +60,6 @@ fn mass_out(max_dt: Real, lagged: bool, projected: bool) -> (Real, Real) {
         &mut |_, _| {},
     )
     .expect("the funnel runs");
-    eprintln!(
-        "dt {max_dt}, lagged {lagged}, projected {projected}: {:.2} kg at 0.5 s, {:.2} kg at 1.0 s",
-        at.0, at.1
-    );
     at
 }
 
@@ -80,6 +86,69 @@ fn lagged_pressure_with_wall_projection_converges_in_dt() {
             4.22 kg at 0.5 s)"]
 fn default_split_converges_in_dt() {
     converges(false, false);
+}
+
+/// Mass out (kg) at 1.0 and 1.5 s of the funnel holding a Newtonian fluid of `mu` Pa s, with
+/// `coupling_iterations` passes of the pressure-first split and the Cahouet-Chabard weight `w`
+/// (`coupling_viscous_weight`), the default walls.
+fn coupled_mass_out(mu: Real, max_dt: Real, passes: usize, w: Real) -> [Real; 2] {
+    let text = SCENE.replace(
+        "plastic_viscosity_pa_s = 480.0",
+        &format!("plastic_viscosity_pa_s = {mu:.1}"),
+    );
+    assert_ne!(text, SCENE);
+    let mut spec = scene_of(&text);
+    spec.end_time_s = 1.5;
+    spec.solver.max_dt_s = Some(max_dt);
+    spec.solver.coupling_iterations = Some(passes);
+    spec.solver.coupling_viscous_weight = Some(w);
+    let mut w_ = world_of(&spec);
+    let mut at = [Real::NAN; 2];
+    w_.run(
+        spec.end_time_s,
+        spec.output_interval_s,
+        &mut |w, s| {
+            for (k, t) in [1.0, 1.5].into_iter().enumerate() {
+                if (s.time - t).abs() < 1e-6 {
+                    at[k] = w.outflow_mass();
+                }
+            }
+        },
+        &mut |_, _| {},
+    )
+    .expect("the funnel runs");
+    eprintln!(
+        "{mu} Pa s, dt {max_dt}, {passes} passes, w {w}: {:.3} kg at 1.0 s, {:.3} kg at 1.5 s",
+        at[0], at[1]
+    );
+    at
+}
+
+/// `coupling_viscous_weight` (stop 30): at 3000 Pa s (dt mu / (rho dx^2) = 16 at 5 ms, 20 mm)
+/// the default split (one pass) lets the funnel run 30 % fast at 5 ms; up to six coupling
+/// passes with the viscous term in the pressure update (they stop once the viscosity leaves
+/// the velocity within the density tolerance) give the 1.25 ms answer at 5 ms.
+#[test]
+fn the_coupled_split_converges_in_dt() {
+    let fine = coupled_mass_out(3000.0, 0.00125, 6, 1.0);
+    let coarse = coupled_mass_out(3000.0, 0.005, 6, 1.0);
+    for (c, f) in coarse.iter().zip(fine.iter()) {
+        let d = (c - f).abs() / f;
+        assert!(
+            d < 0.03,
+            "5 ms {c:.3} kg vs 1.25 ms {f:.3} kg: {:.1} %",
+            100.0 * d
+        );
+    }
+    let split = coupled_mass_out(3000.0, 0.005, 1, 0.0);
+    let d = (split[0] - fine[0]).abs() / fine[0];
+    assert!(
+        d > 0.15,
+        "the default split at 5 ms: {:.3} kg vs {:.3} kg ({:.1} %)",
+        split[0],
+        fine[0],
+        100.0 * d
+    );
 }
 
 /// The steps of the funnel `spec` taken after the door opens (t > 0.01 s), to 0.2 s.

@@ -92,6 +92,9 @@ pub struct SolveStats {
     /// Final average error: relative density error (density solver) or predicted relative
     /// density change per step (divergence solver), over all particles.
     pub error: Real,
+    /// A coupling pass's correction found the velocity within the tolerance already and left
+    /// it as it was (`DfsphParams::coupling_viscous_weight`: the coupling has converged).
+    pub skipped: bool,
 }
 
 /// Which of the two solvers.
@@ -364,6 +367,7 @@ impl Dfsph {
         dt: Real,
         volume: Real,
         time: Real,
+        skip_within_tolerance: bool,
     ) -> SolveStats {
         let n = v.len();
         if n == 0 {
@@ -381,6 +385,16 @@ impl Dfsph {
         self.residual(kind, hood, v, density, dt, volume);
         self.res0.clone_from(&self.res);
         self.initial_active(kind, density, time, kappa);
+        if skip_within_tolerance {
+            let error = self.error(kind, density);
+            if error <= tol {
+                return SolveStats {
+                    iterations: 0,
+                    error,
+                    skipped: true,
+                };
+            }
+        }
         // Warm start: last step's kappa on the active set (density solver). The divergence
         // solver starts from zero: its warm-started kappa_v drifts along the near-null modes
         // of B B^T (a uniform offset does nothing in the bulk), and that drift then shows as a
@@ -449,6 +463,7 @@ impl Dfsph {
         SolveStats {
             iterations,
             error: err,
+            skipped: false,
         }
     }
 
@@ -460,6 +475,7 @@ impl Dfsph {
         stage: &Stage<'_>,
         fluid: &mut Fluid,
         dt: Real,
+        skip_within_tolerance: bool,
     ) -> SolveStats {
         let params = self.params.clone();
         let kappa = fluid.warm.scalar_mut(match kind {
@@ -477,6 +493,7 @@ impl Dfsph {
             dt,
             volume,
             stage.time,
+            skip_within_tolerance,
         )
     }
 }
@@ -571,6 +588,60 @@ impl Dfsph {
             .for_each(|(i, p)| *p = (kap[i] + wv * kv[i]) * rho[i] * rho[i] * inv);
     }
 
+    /// [`DfsphParams::coupling_viscous_weight`]: after a coupling pass's Poisson increment,
+    /// delta_i = w mu_i r_i / (rho0 dt) on the active set, r_i the predicted density error of
+    /// the velocity the viscosity left (`res0`: the Uzawa residual of the coupled system), kept
+    /// so that the total kappa (`before` + the increment + delta) stays >= 0 under the clamp;
+    /// v -= dt B^T delta, kappa += delta.
+    fn viscous_increment(
+        &mut self,
+        stage: &Stage<'_>,
+        fluid: &mut Fluid,
+        before: &[Real],
+        dt: Real,
+    ) {
+        let n = fluid.len();
+        let scale = self.params.coupling_viscous_weight / (stage.rest_density * dt);
+        let clamp = self.clamps(Kind::Density);
+        let mut delta = std::mem::take(&mut self.rate);
+        delta.resize(n, 0.0);
+        {
+            let (act, res0, mu) = (&self.active, &self.res0, &fluid.mu);
+            let kap = fluid.warm.scalar(self.kappa);
+            delta.par_iter_mut().enumerate().for_each(|(i, d)| {
+                *d = if act[i] {
+                    let x = scale * mu[i] * res0[i];
+                    if clamp {
+                        x.max(-(before[i] + kap[i]))
+                    } else {
+                        x
+                    }
+                } else {
+                    0.0
+                };
+            });
+        }
+        Self::grad(
+            &stage.hood,
+            &self.wall_grad,
+            &delta,
+            stage.volume(),
+            &mut self.dv,
+        );
+        fluid
+            .v
+            .par_iter_mut()
+            .zip(self.dv.par_iter())
+            .for_each(|(v, &d)| *v -= d * dt);
+        fluid
+            .warm
+            .scalar_mut(self.kappa)
+            .par_iter_mut()
+            .zip(delta.par_iter())
+            .for_each(|(k, &d)| *k += d);
+        self.rate = delta;
+    }
+
     /// The method with `params`, its warm starts registered in `fluid`.
     pub fn new(params: DfsphParams, fluid: &mut Fluid) -> Dfsph {
         Dfsph {
@@ -613,11 +684,11 @@ impl PressureMethod for Dfsph {
         if !self.params.divergence_solver {
             return SolveStats::default();
         }
-        self.solve_stage(Kind::Divergence, stage, fluid, last_dt)
+        self.solve_stage(Kind::Divergence, stage, fluid, last_dt, false)
     }
 
     fn pressure_stage(&mut self, stage: &Stage<'_>, fluid: &mut Fluid, dt: Real) -> SolveStats {
-        let st = self.solve_stage(Kind::Density, stage, fluid, dt);
+        let st = self.solve_stage(Kind::Density, stage, fluid, dt, false);
         self.set_pressure(stage, fluid, dt);
         st
     }
@@ -628,7 +699,14 @@ impl PressureMethod for Dfsph {
         total.clear();
         total.extend_from_slice(fluid.warm.scalar(self.kappa));
         fluid.warm.scalar_mut(self.kappa).fill(0.0);
-        let st = self.pressure_stage(stage, fluid, dt);
+        // with the viscous term the passes stop once the viscosity leaves the velocity within
+        // the density tolerance: below it the residual is the solves' own noise (the
+        // viscosity's relative tolerance), which mu / (rho0 dt) would turn into pressure
+        let coupled = self.params.coupling_viscous_weight > 0.0 && dt > 0.0;
+        let st = self.solve_stage(Kind::Density, stage, fluid, dt, coupled);
+        if coupled && !st.skipped {
+            self.viscous_increment(stage, fluid, &total, dt);
+        }
         let k = fluid.warm.scalar_mut(self.kappa);
         k.par_iter_mut()
             .zip(total.par_iter())

@@ -135,6 +135,7 @@ impl PressureMethod for Wcsph {
         SolveStats {
             iterations: 0,
             error,
+            skipped: false,
         }
     }
 
