@@ -328,7 +328,10 @@ pub struct SolverParams {
     /// viscosity). With K > 1 (DFSPH only) each further pass corrects the pressure on the
     /// velocity the viscosity left and solves the viscosity again from the step's start with
     /// the total pressure impulse: block Gauss-Seidel on the coupled Stokes system, so the
-    /// splitting error of a stiff viscosity (dt much longer than rho dx^2/mu) shrinks.
+    /// splitting error of a stiff viscosity (dt much longer than rho dx^2/mu) shrinks. With
+    /// `DfsphParams::coupling_viscous_weight` > 0 each pass's pressure update also carries the
+    /// viscous (Cahouet-Chabard) term, and the passes stop early once the viscosity leaves the
+    /// velocity within the density tolerance, so K is then a bound (stop 30: K = 6, w = 1).
     pub coupling_iterations: usize,
     /// Lagged pressure in the viscosity solve (default false: the pressure, then the
     /// viscosity). When true the step is: body force; v += dt a_p (the last step's pressure
