@@ -34,27 +34,25 @@ fn mass_out(max_dt: Real, lagged: bool, projected: bool) -> (Real, Real) {
     spec.solver.max_dt_s = Some(max_dt);
     spec.solver.lagged_pressure = Some(lagged);
     spec.solver.wall_normal_projection = Some(projected);
-    let at = mass_out_of(&spec);
+    let [a, b] = mass_out_at(&spec, [0.5, 1.0]);
     eprintln!(
-        "dt {max_dt}, lagged {lagged}, projected {projected}: {:.2} kg at 0.5 s, {:.2} kg at 1.0 s",
-        at.0, at.1
+        "dt {max_dt}, lagged {lagged}, projected {projected}: {a:.2} kg at 0.5 s, {b:.2} kg at 1.0 s"
     );
-    at
+    (a, b)
 }
 
-/// Mass out (kg) at 0.5 and 1.0 s of the funnel `spec`.
-fn mass_out_of(spec: &SceneSpec) -> (Real, Real) {
+/// Mass out (kg) of the funnel `spec` at the output times `times` (s).
+fn mass_out_at<const N: usize>(spec: &SceneSpec, times: [Real; N]) -> [Real; N] {
     let mut w = world_of(spec);
-    let mut at = (Real::NAN, Real::NAN);
+    let mut at = [Real::NAN; N];
     w.run(
         spec.end_time_s,
         spec.output_interval_s,
         &mut |w, s| {
-            if (s.time - 0.5).abs() < 1e-6 {
-                at.0 = w.outflow_mass();
-            }
-            if (s.time - 1.0).abs() < 1e-6 {
-                at.1 = w.outflow_mass();
+            for (k, t) in times.iter().enumerate() {
+                if (s.time - t).abs() < 1e-6 {
+                    at[k] = w.outflow_mass();
+                }
             }
         },
         &mut |_, _| {},
@@ -102,21 +100,7 @@ fn coupled_mass_out(mu: Real, max_dt: Real, passes: usize, w: Real) -> [Real; 2]
     spec.solver.max_dt_s = Some(max_dt);
     spec.solver.coupling_iterations = Some(passes);
     spec.solver.coupling_viscous_weight = Some(w);
-    let mut w_ = world_of(&spec);
-    let mut at = [Real::NAN; 2];
-    w_.run(
-        spec.end_time_s,
-        spec.output_interval_s,
-        &mut |w, s| {
-            for (k, t) in [1.0, 1.5].into_iter().enumerate() {
-                if (s.time - t).abs() < 1e-6 {
-                    at[k] = w.outflow_mass();
-                }
-            }
-        },
-        &mut |_, _| {},
-    )
-    .expect("the funnel runs");
+    let at = mass_out_at(&spec, [1.0, 1.5]);
     eprintln!(
         "{mu} Pa s, dt {max_dt}, {passes} passes, w {w}: {:.3} kg at 1.0 s, {:.3} kg at 1.5 s",
         at[0], at[1]
