@@ -177,8 +177,10 @@ pub struct DfsphParams {
     /// operator rho/dt - mu Laplacian, S^-1 ~ (rho/dt) (B B^T)^-1 + mu, so where the viscous
     /// number dt mu / (rho0 dx^2) is large the local term carries the update the Poisson
     /// increment alone cannot (its block Gauss-Seidel passes contract by only about
-    /// 1 - 1/(1 + D) per pass). Default 0 (the Poisson increment alone, stops 22-29). With the
-    /// clamp the increment keeps the total kappa >= 0. An assumption of calib's.
+    /// 1 - 1/(1 + D) per pass). Default 0 (the density solve alone, stops 22-29). With the
+    /// clamp the term keeps the total kappa >= 0; a pass that leaves the velocity further
+    /// from the density constraint than the pass before is undone and ends the passes (stop
+    /// 31). An assumption of calib's.
     pub coupling_viscous_weight: Real,
     pub min_iterations: usize,
     pub max_iterations: usize,
@@ -325,13 +327,15 @@ pub struct SolverParams {
     /// (default true; needs the scene's distance field). See `World::keep_out_of_walls`.
     pub wall_projection: bool,
     /// Pressure-viscosity coupling passes per step (default 1: the pressure solve, then the
-    /// viscosity). With K > 1 (DFSPH only) each further pass corrects the pressure on the
-    /// velocity the viscosity left and solves the viscosity again from the step's start with
-    /// the total pressure impulse: block Gauss-Seidel on the coupled Stokes system, so the
-    /// splitting error of a stiff viscosity (dt much longer than rho dx^2/mu) shrinks. With
-    /// `DfsphParams::coupling_viscous_weight` > 0 each pass's pressure update also carries the
-    /// viscous (Cahouet-Chabard) term, and the passes stop early once the viscosity leaves the
-    /// velocity within the density tolerance, so K is then a bound (stop 30: K = 6, w = 1).
+    /// viscosity). With K > 1 (DFSPH only) each further pass solves the total pressure again
+    /// on the velocity the viscosity left (`Dfsph::correction_stage`: its active set and clamp
+    /// on the total, not on an increment; stop 31) and solves the viscosity again from the
+    /// step's start with the total pressure impulse: block Gauss-Seidel on the coupled Stokes
+    /// system, so the splitting error of a stiff viscosity (dt much longer than rho dx^2/mu)
+    /// shrinks. With `DfsphParams::coupling_viscous_weight` > 0 each pass's pressure update
+    /// also carries the viscous (Cahouet-Chabard) term, and the passes stop early once the
+    /// viscosity leaves the velocity within the density tolerance, so K is then a bound
+    /// (stop 30: K = 6, w = 1).
     pub coupling_iterations: usize,
     /// Lagged pressure in the viscosity solve (default false: the pressure, then the
     /// viscosity). When true the step is: body force; v += dt a_p (the last step's pressure

@@ -177,3 +177,48 @@ fn the_viscous_number_caps_every_step() {
         .fold(0.0, Real::max);
     assert!(longest > 2.0 * limit, "{longest}");
 }
+
+/// The coupling passes' guard (stop 31): a pass that leaves the velocity further from the
+/// density constraint than the pass before is undone and ends the passes. The VGM L-box at
+/// 30 mm (restraint on, 2 columns) holds particles of very different apparent viscosity, where
+/// a particle's own mu overstates the coupled system's Schur complement: without the guard,
+/// six passes with w = 1 diverged at 0.01 s (the error the viscosity left grew 2.7e-2, 3.0e-2,
+/// 6.1e-2, 0.18, 1.07 over one step's passes, and a particle left the domain). With it the
+/// case runs to 0.5 s, every output's density error below 1 % (measured 0.35 %).
+#[test]
+fn coupling_passes_that_overshoot_are_undone() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("lbox");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_calib"))
+        .args([
+            "sim",
+            "lbox",
+            "--restraint",
+            "on",
+            "--columns",
+            "2",
+            "--dx",
+            "0.03",
+        ])
+        .args(["--end-time", "0.5", "--coupling-iterations", "6"])
+        .args(["--coupling-viscous-weight", "1", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = head
+        .iter()
+        .position(|h| *h == "density error [-]")
+        .expect("a density error column");
+    let (mut rows, mut worst) = (0, 0.0_f64);
+    for l in lines {
+        let e: f64 = l.split(',').nth(col).unwrap().parse().unwrap();
+        worst = worst.max(e);
+        rows += 1;
+    }
+    assert!(rows >= 5, "{rows} outputs");
+    assert!(worst < 0.01, "density error up to {worst}");
+}

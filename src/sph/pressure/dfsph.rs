@@ -81,8 +81,17 @@ pub struct Dfsph {
     u: Vec<Vec3>,
     dv: Vec<Vec3>,
     pcg: Pcg<Real>,
-    /// Scratch of a coupling pass: the kappa before it.
+    /// Scratch of a coupling pass: the residual of the velocity the viscosity left.
     saved: Vec<Real>,
+    /// This step's viscous (Cahouet-Chabard) part of kappa, summed over its coupling passes:
+    /// their solves regularise kappa towards it, not towards 0 (`regularise_change`).
+    kappa_visc: Vec<Real>,
+    regularise_change: bool,
+    /// The last coupling pass's velocity the viscosity left, its kappa and its density error
+    /// (the error infinite at a step's start): a pass that leaves a larger error is undone.
+    pass_v: Vec<Vec3>,
+    pass_kappa: Vec<Real>,
+    pass_error: Real,
 }
 
 /// Outcome of one solve.
@@ -367,7 +376,6 @@ impl Dfsph {
         dt: Real,
         volume: Real,
         time: Real,
-        skip_within_tolerance: bool,
     ) -> SolveStats {
         let n = v.len();
         if n == 0 {
@@ -385,16 +393,6 @@ impl Dfsph {
         self.residual(kind, hood, v, density, dt, volume);
         self.res0.clone_from(&self.res);
         self.initial_active(kind, density, time, kappa);
-        if skip_within_tolerance {
-            let error = self.error(kind, density);
-            if error <= tol {
-                return SolveStats {
-                    iterations: 0,
-                    error,
-                    skipped: true,
-                };
-            }
-        }
         // Warm start: last step's kappa on the active set (density solver). The divergence
         // solver starts from zero: its warm-started kappa_v drifts along the near-null modes
         // of B B^T (a uniform offset does nothing in the bulk), and that drift then shows as a
@@ -416,8 +414,12 @@ impl Dfsph {
             max_iterations: params.max_iterations,
         };
         for round in 0..ACTIVE_ROUNDS {
-            // CG on dt^2 (B B^T + eps diag) kappa = res, restricted to the active set
-            let (res, act) = (&self.res, &self.active);
+            // CG on dt^2 (B B^T + eps diag) kappa = res, restricted to the active set; in a
+            // coupling pass, dt^2 (B B^T + eps diag) kappa = res + dt^2 eps diag kappa_ref
+            // (the regularisation acts on the pass's change)
+            let (res, act, fac) = (&self.res, &self.active, &self.factor);
+            let kref = self.regularise_change.then_some(self.kappa_visc.as_slice());
+            let reg = dt2 * REGULARISATION;
             let mut sys = Operator {
                 hood,
                 volume,
@@ -434,7 +436,15 @@ impl Dfsph {
                 kappa,
                 // The divergence solve's first round starts from kappa_v = +0 (no warm start).
                 round == 0 && !warm,
-                |i, ak| if act[i] { res[i] - ak } else { 0.0 },
+                |i, ak| {
+                    if !act[i] {
+                        0.0
+                    } else if let Some(kr) = kref {
+                        res[i] + reg * kr[i] / fac[i] - ak
+                    } else {
+                        res[i] - ak
+                    }
+                },
                 &stop,
                 &mut iterations,
             );
@@ -475,7 +485,6 @@ impl Dfsph {
         stage: &Stage<'_>,
         fluid: &mut Fluid,
         dt: Real,
-        skip_within_tolerance: bool,
     ) -> SolveStats {
         let params = self.params.clone();
         let kappa = fluid.warm.scalar_mut(match kind {
@@ -493,7 +502,6 @@ impl Dfsph {
             dt,
             volume,
             stage.time,
-            skip_within_tolerance,
         )
     }
 }
@@ -588,16 +596,16 @@ impl Dfsph {
             .for_each(|(i, p)| *p = (kap[i] + wv * kv[i]) * rho[i] * rho[i] * inv);
     }
 
-    /// [`DfsphParams::coupling_viscous_weight`]: after a coupling pass's Poisson increment,
+    /// [`DfsphParams::coupling_viscous_weight`]: after a coupling pass's density solve,
     /// delta_i = w mu_i r_i / (rho0 dt) on the active set, r_i the predicted density error of
-    /// the velocity the viscosity left (`res0`: the Uzawa residual of the coupled system), kept
-    /// so that the total kappa (`before` + the increment + delta) stays >= 0 under the clamp;
-    /// v -= dt B^T delta, kappa += delta.
+    /// the velocity the viscosity left (`res_visc`: the Uzawa residual of the coupled system),
+    /// kept so that the total kappa stays >= 0 under the clamp; v -= dt B^T delta,
+    /// kappa += delta.
     fn viscous_increment(
         &mut self,
         stage: &Stage<'_>,
         fluid: &mut Fluid,
-        before: &[Real],
+        res_visc: &[Real],
         dt: Real,
     ) {
         let n = fluid.len();
@@ -606,13 +614,13 @@ impl Dfsph {
         let mut delta = std::mem::take(&mut self.rate);
         delta.resize(n, 0.0);
         {
-            let (act, res0, mu) = (&self.active, &self.res0, &fluid.mu);
+            let (act, mu) = (&self.active, &fluid.mu);
             let kap = fluid.warm.scalar(self.kappa);
             delta.par_iter_mut().enumerate().for_each(|(i, d)| {
                 *d = if act[i] {
-                    let x = scale * mu[i] * res0[i];
+                    let x = scale * mu[i] * res_visc[i].max(0.0);
                     if clamp {
-                        x.max(-(before[i] + kap[i]))
+                        x.max(-kap[i])
                     } else {
                         x
                     }
@@ -639,6 +647,11 @@ impl Dfsph {
             .par_iter_mut()
             .zip(delta.par_iter())
             .for_each(|(k, &d)| *k += d);
+        self.kappa_visc.resize(n, 0.0);
+        self.kappa_visc
+            .par_iter_mut()
+            .zip(delta.par_iter())
+            .for_each(|(k, &d)| *k += d);
         self.rate = delta;
     }
 
@@ -659,6 +672,11 @@ impl Dfsph {
             dv: Vec::new(),
             pcg: Pcg::default(),
             saved: Vec::new(),
+            kappa_visc: Vec::new(),
+            pass_v: Vec::new(),
+            pass_kappa: Vec::new(),
+            pass_error: Real::INFINITY,
+            regularise_change: false,
             res0: Vec::new(),
         }
     }
@@ -684,34 +702,99 @@ impl PressureMethod for Dfsph {
         if !self.params.divergence_solver {
             return SolveStats::default();
         }
-        self.solve_stage(Kind::Divergence, stage, fluid, last_dt, false)
+        self.solve_stage(Kind::Divergence, stage, fluid, last_dt)
     }
 
     fn pressure_stage(&mut self, stage: &Stage<'_>, fluid: &mut Fluid, dt: Real) -> SolveStats {
-        let st = self.solve_stage(Kind::Density, stage, fluid, dt, false);
+        self.kappa_visc.clear();
+        self.pass_error = Real::INFINITY;
+        let st = self.solve_stage(Kind::Density, stage, fluid, dt);
         self.set_pressure(stage, fluid, dt);
         st
     }
 
     fn correction_stage(&mut self, stage: &Stage<'_>, fluid: &mut Fluid, dt: Real) -> SolveStats {
-        // the increment from zero, then the total kept (the next step's warm start and p)
-        let mut total = std::mem::take(&mut self.saved);
-        total.clear();
-        total.extend_from_slice(fluid.warm.scalar(self.kappa));
-        fluid.warm.scalar_mut(self.kappa).fill(0.0);
-        // with the viscous term the passes stop once the viscosity leaves the velocity within
-        // the density tolerance: below it the residual is the solves' own noise (the
-        // viscosity's relative tolerance), which mu / (rho0 dt) would turn into pressure
+        // The total kappa is solved again, not an increment (stop 31): the velocity the
+        // viscosity left gets the kappa so far back (v += dt B^T kappa) and the density solve
+        // runs as in the first pass, warm-started from that kappa, with its active set and clamp
+        // on the total; the net change is -dt B^T (kappa_new - kappa_old). An increment solved
+        // from zero on the particles the viscosity left compressed could only add pressure
+        // (a particle it left expanding never had its kappa lowered), and the passes drifted:
+        // the Poiseuille channel 23 % of u_max off after 6 passes (stop 30).
         let coupled = self.params.coupling_viscous_weight > 0.0 && dt > 0.0;
-        let st = self.solve_stage(Kind::Density, stage, fluid, dt, coupled);
-        if coupled && !st.skipped {
-            self.viscous_increment(stage, fluid, &total, dt);
+        let n = fluid.len();
+        let volume = stage.volume();
+        let mut res_visc = std::mem::take(&mut self.saved);
+        if coupled {
+            // With the viscous term the passes stop once the viscosity leaves the velocity
+            // within the density tolerance: below it the residual is the solves' own noise
+            // (the viscosity's relative tolerance), which mu / (rho0 dt) would turn into
+            // pressure. The residual and the active set of the velocity the viscosity left.
+            self.u.resize(n, Vec3::ZERO);
+            self.active.resize(n, false);
+            let kappa = fluid.warm.scalar(self.kappa);
+            self.residual(
+                Kind::Density,
+                &stage.hood,
+                &fluid.v,
+                stage.normalised_density,
+                dt,
+                volume,
+            );
+            self.initial_active(Kind::Density, stage.normalised_density, stage.time, kappa);
+            let error = self.error(Kind::Density, stage.normalised_density);
+            if error <= self.params.density_tolerance {
+                self.saved = res_visc;
+                return SolveStats {
+                    iterations: 0,
+                    error,
+                    skipped: true,
+                };
+            }
+            if error > self.pass_error {
+                // The last pass made the coupling worse (the viscous term overshoots where the
+                // particle's own mu overstates the Schur complement's, e.g. a stiff particle
+                // beside soft ones): undo it and stop. Measured: the VGM L-box at 30 mm
+                // diverged at 0.01 s without this (error 2.7e-2, 3.0e-2, 6.1e-2, 0.18, 1.07
+                // over the passes of one step).
+                fluid.v.copy_from_slice(&self.pass_v);
+                fluid
+                    .warm
+                    .scalar_mut(self.kappa)
+                    .copy_from_slice(&self.pass_kappa);
+                self.set_pressure(stage, fluid, dt);
+                self.saved = res_visc;
+                return SolveStats {
+                    iterations: 0,
+                    error: self.pass_error,
+                    skipped: true,
+                };
+            }
+            self.pass_error = error;
+            self.pass_v.clone_from(&fluid.v);
+            self.pass_kappa.clear();
+            self.pass_kappa
+                .extend_from_slice(fluid.warm.scalar(self.kappa));
+            res_visc.clone_from(&self.res);
         }
-        let k = fluid.warm.scalar_mut(self.kappa);
-        k.par_iter_mut()
-            .zip(total.par_iter())
-            .for_each(|(a, &b)| *a += b);
-        self.saved = total;
+        {
+            let kappa = fluid.warm.scalar(self.kappa);
+            self.dv.resize(n, Vec3::ZERO);
+            Self::grad(&stage.hood, &self.wall_grad, kappa, volume, &mut self.dv);
+            fluid
+                .v
+                .par_iter_mut()
+                .zip(self.dv.par_iter())
+                .for_each(|(v, &d)| *v += d * dt);
+        }
+        self.kappa_visc.resize(n, 0.0);
+        self.regularise_change = true;
+        let st = self.solve_stage(Kind::Density, stage, fluid, dt);
+        self.regularise_change = false;
+        if coupled {
+            self.viscous_increment(stage, fluid, &res_visc, dt);
+        }
+        self.saved = res_visc;
         self.set_pressure(stage, fluid, dt);
         st
     }
