@@ -544,6 +544,27 @@ max_m = [0.1, 0.1, 0.2]
         );
     }
 
+    /// `coupling_total_pressure` (stop 31): read into the DFSPH parameters (default false) and
+    /// a DFSPH key.
+    #[test]
+    fn the_total_pressure_coupling_is_a_dfsph_key() {
+        let dfsph = |w: &crate::sph::setup::WorldSetup| match &w.params.integrator {
+            crate::sph::Integrator::Dfsph(d) => d.coupling_total_pressure,
+            _ => panic!("not DFSPH"),
+        };
+        assert!(dfsph(&build(&column(
+            "[solver]\ncoupling_iterations = 3\ncoupling_total_pressure = true"
+        ))));
+        assert!(!dfsph(&build(&column(""))));
+        let e = err(&column(
+            "[solver]\nintegrator = \"wcsph\"\ncoupling_total_pressure = true",
+        ));
+        assert!(
+            e.contains("solver.coupling_total_pressure applies to integrator = \"dfsph\""),
+            "{e}"
+        );
+    }
+
     #[test]
     fn solver_keys_follow_the_integrator() {
         let e = err(&column("[solver]\nsound_speed_m_s = 30.0"));

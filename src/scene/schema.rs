@@ -338,6 +338,10 @@ pub struct SolverSpec {
     /// `sph::setup::DfsphParams::coupling_viscous_weight`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coupling_viscous_weight: Option<Real>,
+    /// DFSPH, with `coupling_iterations` > 1: each pass solves the total pressure again
+    /// (default false: an increment; see `sph::setup::DfsphParams::coupling_total_pressure`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling_total_pressure: Option<bool>,
     /// DFSPH: minimum pressure iterations (default 2).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_iterations: Option<usize>,

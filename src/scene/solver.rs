@@ -42,6 +42,9 @@ impl SceneSpec {
                     .wall_normal_projection
                     .unwrap_or(dfsph.wall_normal_projection),
                 wall_projection_span: s.wall_projection_span.unwrap_or(dfsph.wall_projection_span),
+                coupling_total_pressure: s
+                    .coupling_total_pressure
+                    .unwrap_or(dfsph.coupling_total_pressure),
                 coupling_viscous_weight: s
                     .coupling_viscous_weight
                     .unwrap_or(dfsph.coupling_viscous_weight),
@@ -176,6 +179,8 @@ impl SceneSpec {
                 // them) of stops before the key stay as they were
                 s.coupling_viscous_weight =
                     (d.coupling_viscous_weight != 0.0).then_some(d.coupling_viscous_weight);
+                // written only when set, as the weight
+                s.coupling_total_pressure = d.coupling_total_pressure.then_some(true);
                 s.min_iterations = Some(d.min_iterations);
                 s.max_iterations = Some(d.max_iterations);
             }

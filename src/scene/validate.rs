@@ -394,6 +394,10 @@ fn validate_pressure_solver(c: &Check, s: &SolverSpec) -> Result<(), SceneError>
             "coupling_viscous_weight",
             s.coupling_viscous_weight.is_some(),
         ),
+        (
+            "coupling_total_pressure",
+            s.coupling_total_pressure.is_some(),
+        ),
         ("min_iterations", s.min_iterations.is_some()),
         ("max_iterations", s.max_iterations.is_some()),
     ];

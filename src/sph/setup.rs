@@ -178,10 +178,22 @@ pub struct DfsphParams {
     /// number dt mu / (rho0 dx^2) is large the local term carries the update the Poisson
     /// increment alone cannot (its block Gauss-Seidel passes contract by only about
     /// 1 - 1/(1 + D) per pass). Default 0 (the density solve alone, stops 22-29). With the
-    /// clamp the term keeps the total kappa >= 0; a pass that leaves the velocity further
-    /// from the density constraint than the pass before is undone and ends the passes (stop
-    /// 31). An assumption of calib's.
+    /// clamp the term keeps the total kappa >= 0. An assumption of calib's.
     pub coupling_viscous_weight: Real,
+    /// With `SolverParams::coupling_iterations` > 1: each coupling pass solves the total kappa
+    /// again (true; stop 31) instead of an increment from zero (false, the default; stop 30).
+    /// True: the velocity the viscosity left gets the kappa so far back and the density solve
+    /// runs as in the first pass, warm-started, its active set and clamp on the total, its
+    /// Tikhonov term pulling towards the step's viscous part; a pass that leaves a larger
+    /// density error than the pass before is undone and ends the passes. The increment's
+    /// Tikhonov term regularises only the increment, so the near-null modes of B B^T grow pass
+    /// by pass: the Poiseuille channel with 6 passes is 23 % of u_max off with the increment
+    /// and 1.96 % with the total (one pass 1.89 %). But in the VGM V-funnel the total's second
+    /// pass mostly leaves a larger error and is undone (349 of 535 steps of series 1 at 15 mm
+    /// to 2 s), so the answer stays near one pass's (stop 31: series 1 6.564 / 6.491 / 6.834 s,
+    /// series 2 9.755 / 11.86 / 11.09 s at 20 / 15 / 10 mm, K = 6, w = 1), where the increment
+    /// gives 7.070 / 7.331 / 7.396 and 12.32 / 12.49 / 12.27 s. An assumption of calib's.
+    pub coupling_total_pressure: bool,
     pub min_iterations: usize,
     pub max_iterations: usize,
 }
@@ -199,6 +211,7 @@ impl Default for DfsphParams {
             wall_normal_projection: false,
             wall_projection_span: false,
             coupling_viscous_weight: 0.0,
+            coupling_total_pressure: false,
             min_iterations: 2,
             max_iterations: 100,
         }
@@ -327,10 +340,10 @@ pub struct SolverParams {
     /// (default true; needs the scene's distance field). See `World::keep_out_of_walls`.
     pub wall_projection: bool,
     /// Pressure-viscosity coupling passes per step (default 1: the pressure solve, then the
-    /// viscosity). With K > 1 (DFSPH only) each further pass solves the total pressure again
-    /// on the velocity the viscosity left (`Dfsph::correction_stage`: its active set and clamp
-    /// on the total, not on an increment; stop 31) and solves the viscosity again from the
-    /// step's start with the total pressure impulse: block Gauss-Seidel on the coupled Stokes
+    /// viscosity). With K > 1 (DFSPH only) each further pass corrects the pressure on the
+    /// velocity the viscosity left (an increment, or with `DfsphParams::
+    /// coupling_total_pressure` the total again; stop 31) and solves the viscosity again from
+    /// the step's start with the total pressure impulse: block Gauss-Seidel on the coupled Stokes
     /// system, so the splitting error of a stiff viscosity (dt much longer than rho dx^2/mu)
     /// shrinks. With `DfsphParams::coupling_viscous_weight` > 0 each pass's pressure update
     /// also carries the viscous (Cahouet-Chabard) term, and the passes stop early once the

@@ -118,18 +118,21 @@ fn newtonian_poiseuille_dfsph() {
     newtonian("dfsph", "");
 }
 
-/// Six coupling passes (`coupling_iterations`), with and without the viscous term, keep the
-/// profile within the same tolerance (stop 31). Each pass solves the total pressure again
-/// (`Dfsph::correction_stage`); stop 30's passes solved an increment whose Tikhonov term
-/// regularised only the increment, so the near-null modes of B B^T grew pass by pass: 23.0 %
-/// of u_max with 6 passes, 24.9 % with the regularisation of the change tried again in stop
-/// 31. Measured now: 1.96 % (w = 0) and 1.99 % (w = 1) against one pass's 1.89 %.
+/// Six coupling passes (`coupling_iterations`) that solve the total pressure again
+/// (`coupling_total_pressure`, stop 31), with and without the viscous term, keep the profile
+/// within the same tolerance. The default passes (stop 30) solve an increment whose Tikhonov
+/// term regularises only the increment, so the near-null modes of B B^T grow pass by pass:
+/// 23.0 % of u_max with 6 passes, 24.9 % with the total's own regularising the change (tried
+/// in stop 31). Measured: 1.96 % (w = 0) and 1.99 % (w = 1) against one pass's 1.89 %.
 #[test]
 fn newtonian_poiseuille_with_coupling_passes() {
-    newtonian("dfsph", "coupling_iterations = 6");
     newtonian(
         "dfsph",
-        "coupling_iterations = 6\ncoupling_viscous_weight = 1.0",
+        "coupling_iterations = 6\ncoupling_total_pressure = true",
+    );
+    newtonian(
+        "dfsph",
+        "coupling_iterations = 6\ncoupling_total_pressure = true\ncoupling_viscous_weight = 1.0",
     );
 }
 

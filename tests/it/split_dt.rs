@@ -178,34 +178,59 @@ fn the_viscous_number_caps_every_step() {
     assert!(longest > 2.0 * limit, "{longest}");
 }
 
-/// The coupling passes' guard (stop 31): a pass that leaves the velocity further from the
-/// density constraint than the pass before is undone and ends the passes. The VGM L-box at
-/// 30 mm (restraint on, 2 columns) holds particles of very different apparent viscosity, where
-/// a particle's own mu overstates the coupled system's Schur complement: without the guard,
-/// six passes with w = 1 diverged at 0.01 s (the error the viscosity left grew 2.7e-2, 3.0e-2,
-/// 6.1e-2, 0.18, 1.07 over one step's passes, and a particle left the domain). With it the
-/// case runs to 0.5 s, every output's density error below 1 % (measured 0.35 %).
+/// The coupling passes' guard (stop 31, `coupling_total_pressure`): a pass that leaves the
+/// velocity further from the density constraint than the pass before is undone and ends the
+/// passes. The VGM L-box at 30 mm (restraint on, 2 columns) holds particles of very different
+/// apparent viscosity, where a particle's own mu overstates the coupled system's Schur
+/// complement: without the guard, six passes with w = 1 diverged at 0.01 s (the error the
+/// viscosity left grew 2.7e-2, 3.0e-2, 6.1e-2, 0.18, 1.07 over one step's passes, and a
+/// particle left the domain). With it the case runs to 0.5 s, every output's density error
+/// below 1 % (measured 0.35 %).
 #[test]
 fn coupling_passes_that_overshoot_are_undone() {
     let dir = tempfile::tempdir().unwrap();
+    let calib = |args: &[&str]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_calib"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let first = dir.path().join("first");
+    let first_s = first.to_str().unwrap();
+    calib(&[
+        "sim",
+        "lbox",
+        "--restraint",
+        "on",
+        "--columns",
+        "2",
+        "--dx",
+        "0.03",
+        "--end-time",
+        "0.005",
+        "--quiet",
+        "--out",
+        first_s,
+    ]);
+    let resolved = std::fs::read_to_string(first.join("scene.resolved.toml")).unwrap();
+    let (head, rest) = resolved.split_once("[solver]\n").expect("a [solver] table");
+    let text = format!(
+        "{}[solver]\ncoupling_iterations = 6\ncoupling_viscous_weight = 1.0\n\
+         coupling_total_pressure = true\n{rest}",
+        head.replace("end_time_s = 0.005", "end_time_s = 0.5")
+    );
+    assert!(text.contains("end_time_s = 0.5\n"), "{text}");
+    let scene = dir.path().join("lbox.toml");
+    std::fs::write(&scene, text).unwrap();
     let out = dir.path().join("lbox");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_calib"))
-        .args([
-            "sim",
-            "lbox",
-            "--restraint",
-            "on",
-            "--columns",
-            "2",
-            "--dx",
-            "0.03",
-        ])
-        .args(["--end-time", "0.5", "--coupling-iterations", "6"])
-        .args(["--coupling-viscous-weight", "1", "--quiet", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    calib(&[
+        "sim",
+        scene.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let text = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();

@@ -376,6 +376,7 @@ impl Dfsph {
         dt: Real,
         volume: Real,
         time: Real,
+        skip_within_tolerance: bool,
     ) -> SolveStats {
         let n = v.len();
         if n == 0 {
@@ -393,6 +394,16 @@ impl Dfsph {
         self.residual(kind, hood, v, density, dt, volume);
         self.res0.clone_from(&self.res);
         self.initial_active(kind, density, time, kappa);
+        if skip_within_tolerance {
+            let error = self.error(kind, density);
+            if error <= tol {
+                return SolveStats {
+                    iterations: 0,
+                    error,
+                    skipped: true,
+                };
+            }
+        }
         // Warm start: last step's kappa on the active set (density solver). The divergence
         // solver starts from zero: its warm-started kappa_v drifts along the near-null modes
         // of B B^T (a uniform offset does nothing in the bulk), and that drift then shows as a
@@ -485,6 +496,7 @@ impl Dfsph {
         stage: &Stage<'_>,
         fluid: &mut Fluid,
         dt: Real,
+        skip_within_tolerance: bool,
     ) -> SolveStats {
         let params = self.params.clone();
         let kappa = fluid.warm.scalar_mut(match kind {
@@ -502,6 +514,7 @@ impl Dfsph {
             dt,
             volume,
             stage.time,
+            skip_within_tolerance,
         )
     }
 }
@@ -606,6 +619,7 @@ impl Dfsph {
         stage: &Stage<'_>,
         fluid: &mut Fluid,
         res_visc: &[Real],
+        before: Option<&[Real]>,
         dt: Real,
     ) {
         let n = fluid.len();
@@ -620,7 +634,7 @@ impl Dfsph {
                 *d = if act[i] {
                     let x = scale * mu[i] * res_visc[i].max(0.0);
                     if clamp {
-                        x.max(-kap[i])
+                        x.max(-(kap[i] + before.map_or(0.0, |b| b[i])))
                     } else {
                         x
                     }
@@ -655,65 +669,9 @@ impl Dfsph {
         self.rate = delta;
     }
 
-    /// The method with `params`, its warm starts registered in `fluid`.
-    pub fn new(params: DfsphParams, fluid: &mut Fluid) -> Dfsph {
-        Dfsph {
-            params,
-            kappa: fluid.register_scalar(),
-            kappa_v: fluid.register_scalar(),
-            divergence_dt: 0.0,
-            kappa_v_weight: 0.0,
-            factor: Vec::new(),
-            wall_grad: Vec::new(),
-            active: Vec::new(),
-            rate: Vec::new(),
-            res: Vec::new(),
-            u: Vec::new(),
-            dv: Vec::new(),
-            pcg: Pcg::default(),
-            saved: Vec::new(),
-            kappa_visc: Vec::new(),
-            pass_v: Vec::new(),
-            pass_kappa: Vec::new(),
-            pass_error: Real::INFINITY,
-            regularise_change: false,
-            res0: Vec::new(),
-        }
-    }
-}
-
-impl PressureMethod for Dfsph {
-    fn sums_density(&self) -> bool {
-        true
-    }
-
-    fn divergence_stage(
-        &mut self,
-        stage: &Stage<'_>,
-        fluid: &mut Fluid,
-        last_dt: Real,
-    ) -> SolveStats {
-        self.compute_factors(&stage.hood, stage.volume());
-        self.divergence_dt = 0.0;
-        if !(last_dt > 0.0) {
-            return SolveStats::default();
-        }
-        self.divergence_dt = last_dt;
-        if !self.params.divergence_solver {
-            return SolveStats::default();
-        }
-        self.solve_stage(Kind::Divergence, stage, fluid, last_dt)
-    }
-
-    fn pressure_stage(&mut self, stage: &Stage<'_>, fluid: &mut Fluid, dt: Real) -> SolveStats {
-        self.kappa_visc.clear();
-        self.pass_error = Real::INFINITY;
-        let st = self.solve_stage(Kind::Density, stage, fluid, dt);
-        self.set_pressure(stage, fluid, dt);
-        st
-    }
-
-    fn correction_stage(&mut self, stage: &Stage<'_>, fluid: &mut Fluid, dt: Real) -> SolveStats {
+    /// [`DfsphParams::coupling_total_pressure`]: a coupling pass that solves the total kappa
+    /// again.
+    fn correction_total(&mut self, stage: &Stage<'_>, fluid: &mut Fluid, dt: Real) -> SolveStats {
         // The total kappa is solved again, not an increment (stop 31): the velocity the
         // viscosity left gets the kappa so far back (v += dt B^T kappa) and the density solve
         // runs as in the first pass, warm-started from that kappa, with its active set and clamp
@@ -789,14 +747,113 @@ impl PressureMethod for Dfsph {
         }
         self.kappa_visc.resize(n, 0.0);
         self.regularise_change = true;
-        let st = self.solve_stage(Kind::Density, stage, fluid, dt);
+        let st = self.solve_stage(Kind::Density, stage, fluid, dt, false);
         self.regularise_change = false;
         if coupled {
-            self.viscous_increment(stage, fluid, &res_visc, dt);
+            self.viscous_increment(stage, fluid, &res_visc, None, dt);
         }
         self.saved = res_visc;
         self.set_pressure(stage, fluid, dt);
         st
+    }
+
+    /// Stop 30's coupling pass (the default): the density solve of an increment from zero on
+    /// the velocity the viscosity left (its active set the particles that velocity compresses,
+    /// its clamp on the increment), then the viscous term; the total kept.
+    fn correction_increment(
+        &mut self,
+        stage: &Stage<'_>,
+        fluid: &mut Fluid,
+        dt: Real,
+    ) -> SolveStats {
+        // the increment from zero, then the total kept (the next step's warm start and p)
+        let mut total = std::mem::take(&mut self.saved);
+        total.clear();
+        total.extend_from_slice(fluid.warm.scalar(self.kappa));
+        fluid.warm.scalar_mut(self.kappa).fill(0.0);
+        // with the viscous term the passes stop once the viscosity leaves the velocity within
+        // the density tolerance: below it the residual is the solves' own noise (the
+        // viscosity's relative tolerance), which mu / (rho0 dt) would turn into pressure
+        let coupled = self.params.coupling_viscous_weight > 0.0 && dt > 0.0;
+        let st = self.solve_stage(Kind::Density, stage, fluid, dt, coupled);
+        if coupled && !st.skipped {
+            let res0 = std::mem::take(&mut self.res0);
+            self.viscous_increment(stage, fluid, &res0, Some(&total), dt);
+            self.res0 = res0;
+        }
+        let k = fluid.warm.scalar_mut(self.kappa);
+        k.par_iter_mut()
+            .zip(total.par_iter())
+            .for_each(|(a, &b)| *a += b);
+        self.saved = total;
+        self.set_pressure(stage, fluid, dt);
+        st
+    }
+
+    /// The method with `params`, its warm starts registered in `fluid`.
+    pub fn new(params: DfsphParams, fluid: &mut Fluid) -> Dfsph {
+        Dfsph {
+            params,
+            kappa: fluid.register_scalar(),
+            kappa_v: fluid.register_scalar(),
+            divergence_dt: 0.0,
+            kappa_v_weight: 0.0,
+            factor: Vec::new(),
+            wall_grad: Vec::new(),
+            active: Vec::new(),
+            rate: Vec::new(),
+            res: Vec::new(),
+            u: Vec::new(),
+            dv: Vec::new(),
+            pcg: Pcg::default(),
+            saved: Vec::new(),
+            kappa_visc: Vec::new(),
+            pass_v: Vec::new(),
+            pass_kappa: Vec::new(),
+            pass_error: Real::INFINITY,
+            regularise_change: false,
+            res0: Vec::new(),
+        }
+    }
+}
+
+impl PressureMethod for Dfsph {
+    fn sums_density(&self) -> bool {
+        true
+    }
+
+    fn divergence_stage(
+        &mut self,
+        stage: &Stage<'_>,
+        fluid: &mut Fluid,
+        last_dt: Real,
+    ) -> SolveStats {
+        self.compute_factors(&stage.hood, stage.volume());
+        self.divergence_dt = 0.0;
+        if !(last_dt > 0.0) {
+            return SolveStats::default();
+        }
+        self.divergence_dt = last_dt;
+        if !self.params.divergence_solver {
+            return SolveStats::default();
+        }
+        self.solve_stage(Kind::Divergence, stage, fluid, last_dt, false)
+    }
+
+    fn pressure_stage(&mut self, stage: &Stage<'_>, fluid: &mut Fluid, dt: Real) -> SolveStats {
+        self.kappa_visc.clear();
+        self.pass_error = Real::INFINITY;
+        let st = self.solve_stage(Kind::Density, stage, fluid, dt, false);
+        self.set_pressure(stage, fluid, dt);
+        st
+    }
+
+    fn correction_stage(&mut self, stage: &Stage<'_>, fluid: &mut Fluid, dt: Real) -> SolveStats {
+        if self.params.coupling_total_pressure {
+            self.correction_total(stage, fluid, dt)
+        } else {
+            self.correction_increment(stage, fluid, dt)
+        }
     }
 
     fn projects_wall_terms(&self) -> bool {

@@ -152,6 +152,7 @@ fn the_clamped_density_solve_never_pulls() {
             dt,
             volume,
             0.0,
+            false,
         );
         (kappa, before, st.error)
     };
