@@ -105,6 +105,10 @@ pub struct ConcreteArgs {
     /// the coupled split of stop 30).
     #[arg(long)]
     pub coupling_viscous_weight: Option<f64>,
+    /// Each coupling pass solves the total pressure again (`[solver] coupling_total_pressure
+    /// = true`; default: an increment, stop 30).
+    #[arg(long)]
+    pub coupling_total_pressure: bool,
     /// The last one or two steps before each output share what is left (the rule before stop
     /// 24) instead of equal steps over the interval (`[solver] even_output_steps = false`).
     #[arg(long)]
@@ -140,6 +144,7 @@ impl ConcreteArgs {
             viscous_reference: self.viscous_reference,
             coupling_iterations: self.coupling_iterations,
             coupling_viscous_weight: self.coupling_viscous_weight,
+            coupling_total_pressure: self.coupling_total_pressure,
             uneven_output_steps: self.uneven_output_steps,
         }
     }

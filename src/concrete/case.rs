@@ -170,6 +170,9 @@ pub struct ConcreteCase {
     /// absent when unset.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coupling_viscous_weight: Option<Real>,
+    /// `sph::setup::DfsphParams::coupling_total_pressure`; absent when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling_total_pressure: Option<bool>,
     /// Equal steps to each output time (`sph::setup::SolverParams::even_output_steps`,
     /// default true); absent from the JSON (and so from the case key) when not set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -378,6 +381,7 @@ impl ConcreteCase {
             viscous_reference_pa_s: None,
             coupling_iterations: None,
             coupling_viscous_weight: None,
+            coupling_total_pressure: None,
             even_output_steps: None,
         }
     }
@@ -448,6 +452,9 @@ impl ConcreteCase {
         s.solver.coupling_viscous_weight = self
             .coupling_viscous_weight
             .or(s.solver.coupling_viscous_weight);
+        s.solver.coupling_total_pressure = self
+            .coupling_total_pressure
+            .or(s.solver.coupling_total_pressure);
         s.solver.even_output_steps = self.even_output_steps.or(s.solver.even_output_steps);
         s.fluid.jitter = self.jitter;
         s.validate().map_err(CaseError::from)?;

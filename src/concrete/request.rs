@@ -66,6 +66,8 @@ pub struct CaseRequest {
     pub coupling_iterations: Option<usize>,
     /// The viscous term's weight in the coupling passes (default: the solver's, 0).
     pub coupling_viscous_weight: Option<Real>,
+    /// Each coupling pass solves the total pressure again (default false: an increment).
+    pub coupling_total_pressure: bool,
     /// The last one or two steps before an output share the rest (stops 1-23) instead of
     /// equal steps over the interval.
     pub uneven_output_steps: bool,
@@ -289,6 +291,7 @@ impl CaseRequest {
             }
         }
         case.coupling_viscous_weight = self.coupling_viscous_weight;
+        case.coupling_total_pressure = self.coupling_total_pressure.then_some(true);
         if self.uneven_output_steps {
             case.even_output_steps = Some(false);
         }

@@ -184,15 +184,12 @@ pub struct DfsphParams {
     /// again (true; stop 31) instead of an increment from zero (false, the default; stop 30).
     /// True: the velocity the viscosity left gets the kappa so far back and the density solve
     /// runs as in the first pass, warm-started, its active set and clamp on the total, its
-    /// Tikhonov term pulling towards the step's viscous part; a pass that leaves a larger
-    /// density error than the pass before is undone and ends the passes. The increment's
-    /// Tikhonov term regularises only the increment, so the near-null modes of B B^T grow pass
-    /// by pass: the Poiseuille channel with 6 passes is 23 % of u_max off with the increment
-    /// and 1.96 % with the total (one pass 1.89 %). But in the VGM V-funnel the total's second
-    /// pass mostly leaves a larger error and is undone (349 of 535 steps of series 1 at 15 mm
-    /// to 2 s), so the answer stays near one pass's (stop 31: series 1 6.564 / 6.491 / 6.834 s,
-    /// series 2 9.755 / 11.86 / 11.09 s at 20 / 15 / 10 mm, K = 6, w = 1), where the increment
-    /// gives 7.070 / 7.331 / 7.396 and 12.32 / 12.49 / 12.27 s. An assumption of calib's.
+    /// Tikhonov term pulling towards the step's viscous part; with the viscous term a pass
+    /// that leaves a larger density error than the pass before is undone and ends the passes.
+    /// The increment's Tikhonov term regularises only the increment, so the near-null modes of
+    /// B B^T grow pass by pass: the Poiseuille channel with 6 passes is 23 % of u_max off with
+    /// the increment, 1.96 % (w = 0) and 1.88 % (w = 1) with the total (one pass 1.89 %). An
+    /// assumption of calib's; see README "Stop 31" for the V-funnel with it.
     pub coupling_total_pressure: bool,
     pub min_iterations: usize,
     pub max_iterations: usize,

@@ -123,7 +123,7 @@ fn newtonian_poiseuille_dfsph() {
 /// within the same tolerance. The default passes (stop 30) solve an increment whose Tikhonov
 /// term regularises only the increment, so the near-null modes of B B^T grow pass by pass:
 /// 23.0 % of u_max with 6 passes, 24.9 % with the total's own regularising the change (tried
-/// in stop 31). Measured: 1.96 % (w = 0) and 1.99 % (w = 1) against one pass's 1.89 %.
+/// in stop 31). Measured: 1.96 % (w = 0) and 1.88 % (w = 1) against one pass's 1.89 %.
 #[test]
 fn newtonian_poiseuille_with_coupling_passes() {
     newtonian(

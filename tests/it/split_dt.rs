@@ -183,9 +183,9 @@ fn the_viscous_number_caps_every_step() {
 /// passes. The VGM L-box at 30 mm (restraint on, 2 columns) holds particles of very different
 /// apparent viscosity, where a particle's own mu overstates the coupled system's Schur
 /// complement: without the guard, six passes with w = 1 diverged at 0.01 s (the error the
-/// viscosity left grew 2.7e-2, 3.0e-2, 6.1e-2, 0.18, 1.07 over one step's passes, and a
-/// particle left the domain). With it the case runs to 0.5 s, every output's density error
-/// below 1 % (measured 0.35 %).
+/// viscosity left, as first measured with |r| on the pressed particles too, grew 2.7e-2,
+/// 3.0e-2, 6.1e-2, 0.18, 1.07 over one step's passes, and a particle left the domain). With it
+/// the case runs to 0.5 s, every output's density error below 1 % (measured 0.19 %).
 #[test]
 fn coupling_passes_that_overshoot_are_undone() {
     let dir = tempfile::tempdir().unwrap();

@@ -92,6 +92,8 @@ pub struct Dfsph {
     pass_v: Vec<Vec3>,
     pass_kappa: Vec<Real>,
     pass_error: Real,
+    /// Zeros (a warm start that presses nobody), for the coupling check's active set.
+    zeros: Vec<Real>,
 }
 
 /// Outcome of one solve.
@@ -675,10 +677,11 @@ impl Dfsph {
         // The total kappa is solved again, not an increment (stop 31): the velocity the
         // viscosity left gets the kappa so far back (v += dt B^T kappa) and the density solve
         // runs as in the first pass, warm-started from that kappa, with its active set and clamp
-        // on the total; the net change is -dt B^T (kappa_new - kappa_old). An increment solved
-        // from zero on the particles the viscosity left compressed could only add pressure
-        // (a particle it left expanding never had its kappa lowered), and the passes drifted:
-        // the Poiseuille channel 23 % of u_max off after 6 passes (stop 30).
+        // on the total; the net change is -dt B^T (kappa_new - kappa_old). Its Tikhonov term
+        // pulls towards the step's viscous part (`kappa_visc`), not towards the pass's start:
+        // regularising only the change, as the increment does, lets the near-null modes of
+        // B B^T grow pass by pass (the Poiseuille channel 23 % of u_max off after 6 passes with
+        // the increment, 24.9 % with the change regularised here, 1.96 % as it is).
         let coupled = self.params.coupling_viscous_weight > 0.0 && dt > 0.0;
         let n = fluid.len();
         let volume = stage.volume();
@@ -687,10 +690,16 @@ impl Dfsph {
             // With the viscous term the passes stop once the viscosity leaves the velocity
             // within the density tolerance: below it the residual is the solves' own noise
             // (the viscosity's relative tolerance), which mu / (rho0 dt) would turn into
-            // pressure. The residual and the active set of the velocity the viscosity left.
+            // pressure. The error is that of the increment's check (stop 30): the particles
+            // the velocity the viscosity left compresses, not the pressed ones it leaves
+            // expanding. Counting those as well (|r| on every particle with kappa > 0) made
+            // the V-funnel's second pass look worse in 349 of 535 steps (series 1, 15 mm, to
+            // 2 s), so the guard below undid it and the passes barely coupled (series 1
+            // 6.564 / 6.491 / 6.834 s at 20 / 15 / 10 mm, near one pass's); with this check
+            // 450 of 520 steps converge and 26 are undone.
             self.u.resize(n, Vec3::ZERO);
             self.active.resize(n, false);
-            let kappa = fluid.warm.scalar(self.kappa);
+            self.zeros.resize(n, 0.0);
             self.residual(
                 Kind::Density,
                 &stage.hood,
@@ -699,7 +708,9 @@ impl Dfsph {
                 dt,
                 volume,
             );
-            self.initial_active(Kind::Density, stage.normalised_density, stage.time, kappa);
+            let zeros = std::mem::take(&mut self.zeros);
+            self.initial_active(Kind::Density, stage.normalised_density, stage.time, &zeros);
+            self.zeros = zeros;
             let error = self.error(Kind::Density, stage.normalised_density);
             if error <= self.params.density_tolerance {
                 self.saved = res_visc;
@@ -811,6 +822,7 @@ impl Dfsph {
             pass_v: Vec::new(),
             pass_kappa: Vec::new(),
             pass_error: Real::INFINITY,
+            zeros: Vec::new(),
             regularise_change: false,
             res0: Vec::new(),
         }
