@@ -84,9 +84,9 @@ pub struct Dfsph {
     /// Scratch of a coupling pass: the residual of the velocity the viscosity left.
     saved: Vec<Real>,
     /// This step's viscous (Cahouet-Chabard) part of kappa, summed over its coupling passes:
-    /// their solves regularise kappa towards it, not towards 0 (`regularise_change`).
+    /// their solves regularise kappa towards it, not towards 0 (`regularise_to_viscous`).
     kappa_visc: Vec<Real>,
-    regularise_change: bool,
+    regularise_to_viscous: bool,
     /// The last coupling pass's velocity the viscosity left, its kappa and its density error
     /// (the error infinite at a step's start): a pass that leaves a larger error is undone.
     pass_v: Vec<Vec3>,
@@ -428,10 +428,12 @@ impl Dfsph {
         };
         for round in 0..ACTIVE_ROUNDS {
             // CG on dt^2 (B B^T + eps diag) kappa = res, restricted to the active set; in a
-            // coupling pass, dt^2 (B B^T + eps diag) kappa = res + dt^2 eps diag kappa_ref
-            // (the regularisation acts on the pass's change)
+            // total coupling pass, dt^2 (B B^T + eps diag) kappa = res + dt^2 eps diag
+            // kappa_visc (the regularisation pulls towards the step's viscous part)
             let (res, act, fac) = (&self.res, &self.active, &self.factor);
-            let kref = self.regularise_change.then_some(self.kappa_visc.as_slice());
+            let kref = self
+                .regularise_to_viscous
+                .then_some(self.kappa_visc.as_slice());
             let reg = dt2 * REGULARISATION;
             let mut sys = Operator {
                 hood,
@@ -725,7 +727,7 @@ impl Dfsph {
                 // particle's own mu overstates the Schur complement's, e.g. a stiff particle
                 // beside soft ones): undo it and stop. Measured: the VGM L-box at 30 mm
                 // diverged at 0.01 s without this (error 2.7e-2, 3.0e-2, 6.1e-2, 0.18, 1.07
-                // over the passes of one step).
+                // over the passes of one step, with |r| on the pressed particles counted).
                 fluid.v.copy_from_slice(&self.pass_v);
                 fluid
                     .warm
@@ -757,9 +759,9 @@ impl Dfsph {
                 .for_each(|(v, &d)| *v += d * dt);
         }
         self.kappa_visc.resize(n, 0.0);
-        self.regularise_change = true;
+        self.regularise_to_viscous = true;
         let st = self.solve_stage(Kind::Density, stage, fluid, dt, false);
-        self.regularise_change = false;
+        self.regularise_to_viscous = false;
         if coupled {
             self.viscous_increment(stage, fluid, &res_visc, None, dt);
         }
@@ -823,7 +825,7 @@ impl Dfsph {
             pass_kappa: Vec::new(),
             pass_error: Real::INFINITY,
             zeros: Vec::new(),
-            regularise_change: false,
+            regularise_to_viscous: false,
             res0: Vec::new(),
         }
     }
